@@ -1,0 +1,25 @@
+# agsim: `make demo` runs the thesis experiments end to end, `make test` runs every test.
+# Both set up a fresh Debian 12 machine first (idempotent: setup/setup.sh).
+.PHONY: all setup build demo test bench show lint clean
+
+all: build
+
+setup:
+	@bash setup/setup.sh
+
+build: setup
+
+demo: setup
+	@bash tools/in_env.sh tools/demo.sh $(ARGS)
+
+test: setup
+	@bash tools/run_tests.sh
+
+bench: setup
+	@bash tools/in_env.sh tools/bench.sh
+
+show: setup
+	@bash tools/in_env.sh rosrun agsim_description show --out out/show.png
+
+clean:
+	rm -rf build devel install out

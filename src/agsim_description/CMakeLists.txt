@@ -1,0 +1,16 @@
+cmake_minimum_required(VERSION 3.10)
+project(agsim_description)
+
+find_package(catkin REQUIRED)
+catkin_python_setup()
+catkin_package()
+
+catkin_install_python(PROGRAMS scripts/show scripts/collision_matrix
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+
+install(DIRECTORY urdf config rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+if(CATKIN_ENABLE_TESTING)
+  find_package(rostest REQUIRED)
+  add_rostest(test/show.test)
+endif()

@@ -1,0 +1,116 @@
+"""ROS-free kinematic and dynamic model of the arm-gantry on PyKDL.
+
+Joint vectors are numpy arrays in the URDF chain order (base to tip). Positions are metres in
+the base link's frame (``world`` by default).
+"""
+import numpy as np
+import PyKDL as kdl
+
+from agsim_description.config import load_config
+from agsim_description.errors import URDFError
+from agsim_description.kdl_chain import build_chain
+from agsim_description.paths import urdf_path
+from agsim_description.urdf import parse_urdf
+
+
+def _to_jnt(q, n):
+    q = np.asarray(q, dtype=float).ravel()
+    if q.shape != (n,):
+        raise ValueError(f"expected {n} joint values, got {q.size}")
+    if not np.all(np.isfinite(q)):
+        raise ValueError(f"joint values must be finite, got {q.tolist()}")
+    a = kdl.JntArray(n)
+    for i, v in enumerate(q):
+        a[i] = v
+    return a
+
+
+def frame_to_matrix(f):
+    T = np.eye(4)
+    for i in range(3):
+        for k in range(3):
+            T[i, k] = f.M[i, k]
+        T[i, 3] = f.p[i]
+    return T
+
+
+class RobotModel:
+    """KDL chain from ``base`` to ``tip`` with FK, the position Jacobian and gravity torques."""
+
+    def __init__(self, urdf, base="world", tip="xystagelink_t", gravity=(0.0, 0.0, -9.81)):
+        self.urdf = urdf
+        self.base, self.tip = base, tip
+        self.joints = [j for j in urdf.path(base, tip) if j.movable]
+        if not self.joints:
+            raise URDFError(f"no movable joints between '{base}' and '{tip}'")
+        self.joint_names = [j.name for j in self.joints]
+        self.n = len(self.joints)
+        self.lower = np.array([j.lower for j in self.joints])
+        self.upper = np.array([j.upper for j in self.joints])
+        self.velocity_limit = np.array([j.velocity for j in self.joints])
+        self.effort_limit = np.array([j.effort for j in self.joints])
+        self.chain = build_chain(urdf, base, tip)
+        self._fk = kdl.ChainFkSolverPos_recursive(self.chain)
+        self._jac = kdl.ChainJntToJacSolver(self.chain)
+        self._dyn = kdl.ChainDynParam(self.chain, kdl.Vector(*gravity))
+        self._frame = kdl.Frame()
+        self._J = kdl.Jacobian(self.n)
+        self._g = kdl.JntArray(self.n)
+
+    @classmethod
+    def from_urdf(cls, source=None, base="world", tip="xystagelink_t", **kw):
+        """Load from a URDF path or XML string (the package's URDF by default)."""
+        return cls(parse_urdf(source or urdf_path()), base, tip, **kw)
+
+    def chain_between(self, base, tip):
+        """A PyKDL chain between any two links of the URDF."""
+        return build_chain(self.urdf, base, tip)
+
+    def fk_frame(self, q):
+        """4x4 pose of the tip in the base frame."""
+        if self._fk.JntToCart(_to_jnt(q, self.n), self._frame) < 0:
+            raise RuntimeError("KDL forward kinematics failed")
+        return frame_to_matrix(self._frame)
+
+    def fk(self, q):
+        """Tip position (3,) in the base frame."""
+        self._fk.JntToCart(_to_jnt(q, self.n), self._frame)
+        p = self._frame.p
+        return np.array([p[0], p[1], p[2]])
+
+    def jacobian_full(self, q):
+        """6 x n geometric Jacobian (linear; angular) at the tip, base-frame axes."""
+        self._jac.JntToJac(_to_jnt(q, self.n), self._J)
+        return np.array([[self._J[i, k] for k in range(self.n)] for i in range(6)])
+
+    def jacobian(self, q):
+        """3 x n position Jacobian d fk / d q."""
+        return self.jacobian_full(q)[:3]
+
+    def gravity_torques(self, q):
+        """Generalised forces that hold the chain still against gravity (ChainDynParam)."""
+        self._dyn.JntToGravity(_to_jnt(q, self.n), self._g)
+        return np.array([self._g[i] for i in range(self.n)])
+
+    def mass_matrix(self, q):
+        M = kdl.JntSpaceInertiaMatrix(self.n)
+        self._dyn.JntToMass(_to_jnt(q, self.n), M)
+        return np.array([[M[i, k] for k in range(self.n)] for i in range(self.n)])
+
+    def within_limits(self, q, tol=0.0):
+        q = np.asarray(q, dtype=float)
+        return bool(np.all(q >= self.lower - tol) and np.all(q <= self.upper + tol))
+
+    def clamp(self, q):
+        return np.clip(q, self.lower, self.upper)
+
+
+def load_model(urdf=None, config_directory=None):
+    """The arm-gantry model (world to end effector) with its config attached as ``.config``."""
+    cfg = load_config(config_directory)
+    m = RobotModel.from_urdf(urdf, cfg.base_link, cfg.end_effector_link)
+    if m.joint_names != cfg.joint_names:
+        raise URDFError(f"URDF chain joints {m.joint_names} differ from config {cfg.joint_names}")
+    m.config = cfg
+    m.start_configuration = cfg.named_states.get("thesis_start")
+    return m
