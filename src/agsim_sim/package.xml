@@ -1,0 +1,27 @@
+<?xml version="1.0"?>
+<package format="3">
+  <name>agsim_sim</name>
+  <version>0.1.0</version>
+  <description>Bullet (pybullet) simulator of the arm-gantry with effort joint trajectory control, replacing
+    Gazebo + ros_control; and a validator that checks any plan before hardware.</description>
+  <maintainer email="agsim@example.com">agsim developers</maintainer>
+  <license>BSD</license>
+
+  <buildtool_depend>catkin</buildtool_depend>
+  <build_depend>message_generation</build_depend>
+  <depend>actionlib_msgs</depend>
+  <depend>geometry_msgs</depend>
+  <depend>std_msgs</depend>
+  <depend>trajectory_msgs</depend>
+  <exec_depend>message_runtime</exec_depend>
+  <exec_depend>agsim_description</exec_depend>
+  <exec_depend>actionlib</exec_depend>
+  <exec_depend>rospy</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
+  <exec_depend>tf2_ros</exec_depend>
+  <exec_depend>robot_state_publisher</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <test_depend>rostest</test_depend>
+</package>
