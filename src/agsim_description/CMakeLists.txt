@@ -8,9 +8,10 @@ catkin_package()
 catkin_install_python(PROGRAMS scripts/show scripts/collision_matrix
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
-install(DIRECTORY urdf config rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(DIRECTORY config rviz urdf DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
+  catkin_install_python(PROGRAMS test/test_show.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
   add_rostest(test/show.test)
 endif()

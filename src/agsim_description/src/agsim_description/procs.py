@@ -1,0 +1,103 @@
+"""Child-process management for agsim's scripts: a private rosmaster, rosrun'd nodes, clean-up.
+
+No rospy import: usable before a master exists. Every child gets its own process group and is
+terminated (then killed) on exit, Ctrl-C or an exception.
+"""
+import atexit
+import os
+import signal
+import socket
+import subprocess
+import time
+
+
+def free_port():
+    """A TCP port that is free on localhost now."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def master_online(uri=None, timeout=0.5):
+    """True when a ROS master answers at uri (default: ROS_MASTER_URI)."""
+    import xmlrpc.client
+    uri = uri or os.environ.get("ROS_MASTER_URI", "http://localhost:11311")
+    try:
+        socket.setdefaulttimeout(timeout)
+        xmlrpc.client.ServerProxy(uri).getPid("/agsim_probe")
+        return True
+    except (OSError, xmlrpc.client.Error):
+        return False
+    finally:
+        socket.setdefaulttimeout(None)
+
+
+class ProcessGroup:
+    """Start children, remember them, and stop them all (reverse order) on close()."""
+
+    def __init__(self, log_dir=None):
+        self.children = []
+        self.log_dir = log_dir
+        atexit.register(self.close)
+
+    def start(self, args, name=None, env=None, quiet=True, pass_fds=()):
+        name = name or os.path.basename(args[0])
+        out = subprocess.DEVNULL
+        if self.log_dir:
+            os.makedirs(self.log_dir, exist_ok=True)
+            out = open(os.path.join(self.log_dir, f"{name}.log"), "w")
+        elif not quiet:
+            out = None
+        proc = subprocess.Popen(args, env=env, stdout=out, stderr=subprocess.STDOUT if out else None,
+                                start_new_session=True, pass_fds=pass_fds)
+        proc.agsim_name = name
+        self.children.append(proc)
+        return proc
+
+    def check(self):
+        """Raise RuntimeError naming any child that has exited."""
+        for p in self.children:
+            if p.poll() is not None:
+                raise RuntimeError(f"process '{p.agsim_name}' exited with code {p.returncode}")
+
+    def close(self):
+        for p in reversed(self.children):
+            if p.poll() is None:
+                try:
+                    os.killpg(p.pid, signal.SIGINT)
+                except ProcessLookupError:
+                    pass
+        deadline = time.time() + 5.0
+        for p in reversed(self.children):
+            try:
+                p.wait(max(0.1, deadline - time.time()))
+            except subprocess.TimeoutExpired:
+                try:
+                    os.killpg(p.pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
+                p.wait()
+        self.children = []
+
+
+def start_master(group, port=None, timeout=15.0):
+    """Start a private rosmaster on a free port and point this process's ROS_MASTER_URI at it."""
+    port = port or free_port()
+    uri = f"http://127.0.0.1:{port}"
+    os.environ["ROS_MASTER_URI"] = uri
+    os.environ.setdefault("ROS_IP", "127.0.0.1")
+    group.start(["roscore", "-p", str(port)], name="roscore")
+    t0 = time.time()
+    while not master_online(uri):
+        if time.time() - t0 > timeout:
+            raise RuntimeError(f"rosmaster did not come up on port {port} within {timeout} s")
+        group.check()
+        time.sleep(0.2)
+    return uri
+
+
+def ensure_master(group):
+    """Use the master at ROS_MASTER_URI if it answers, else start a private one."""
+    if master_online():
+        return os.environ.get("ROS_MASTER_URI", "http://localhost:11311")
+    return start_master(group)
