@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # make bench: every package's benchmark, each printing its figures beside a baseline measured
 # in the same run. Run inside the workspace environment (tools/in_env.sh).
-set -uo pipefail
+set -o pipefail
 status=0
 for pkg in agsim_sim agsim_planning agsim_aico; do
   if [ -e "devel/lib/$pkg/bench" ]; then

@@ -2,7 +2,7 @@
 # Run every test: linters, Python unit tests (pytest), and all rostests/gtests through
 # `catkin_make run_tests`; results are read back from JUnit XML with catkin_test_results.
 # Ends with one line "N passed, N failed" and exits non-zero when anything failed.
-set -uo pipefail
+set -o pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 # shellcheck disable=SC1091
