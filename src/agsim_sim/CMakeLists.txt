@@ -4,16 +4,29 @@ project(agsim_sim)
 find_package(catkin REQUIRED COMPONENTS actionlib_msgs geometry_msgs message_generation std_msgs trajectory_msgs)
 catkin_python_setup()
 
-add_message_files(FILES JointTolerance.msg JointTrajectoryControllerState.msg Contact.msg Contacts.msg)
+add_message_files(FILES Contact.msg Contacts.msg JointTolerance.msg JointTrajectoryControllerState.msg)
 add_service_files(FILES ResetJoints.srv StepSimulation.srv)
+add_service_files(FILES ValidateTrajectory.srv)  # plan validator (agsim_sim.validate)
 add_action_files(FILES FollowJointTrajectory.action)
 generate_messages(DEPENDENCIES actionlib_msgs geometry_msgs std_msgs trajectory_msgs)
 
 catkin_package(CATKIN_DEPENDS actionlib_msgs geometry_msgs message_runtime std_msgs trajectory_msgs)
 
-# catkin_install_python(PROGRAMS scripts/sim_node DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+# simulator node and benchmark
+catkin_install_python(PROGRAMS scripts/bench scripts/sim_node DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+# plan validator (agsim_sim.validate): CLI
+catkin_install_python(PROGRAMS scripts/validate test/validate_service_fuzz DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
-# if(CATKIN_ENABLE_TESTING)
-#   find_package(rostest REQUIRED)
-#   add_rostest(test/xxx.test)
-# endif()
+if(CATKIN_ENABLE_TESTING)
+  find_package(rostest REQUIRED)
+  # simulator rostests (test nodes in test/nodes/)
+  catkin_install_python(PROGRAMS test/nodes/test_sim_bad_input.py test/nodes/test_sim_real_time.py
+    test/nodes/test_sim_trajectory.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+  add_rostest(test/bad_input.test)
+  add_rostest(test/real_time.test)
+  add_rostest(test/trajectory_gravity.test)
+  add_rostest(test/trajectory_no_gravity.test)
+  # plan validator
+  add_rostest(test/validate_service.test)
+  add_rostest(test/validate_sim_node.test)
+endif()

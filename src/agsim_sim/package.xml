@@ -23,5 +23,12 @@
   <exec_depend>tf2_ros</exec_depend>
   <exec_depend>robot_state_publisher</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-pykdl</exec_depend>
+  <exec_depend>rosgraph</exec_depend>
+  <exec_depend>rosmaster</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>rosbag</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
   <test_depend>rostest</test_depend>
 </package>

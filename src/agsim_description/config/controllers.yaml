@@ -30,7 +30,9 @@ arm_gantry_controller:
     joint_b: 0.0
     joint_t: 0.0
   constraints:
-    goal_time: 1.0                    # s allowed after the last point to meet the goal tolerances
+    # s allowed after the last point to meet the goal tolerances: the y carriage under the thesis'
+    # gains (p 50000, d 1000 on ~550 kg) is underdamped (zeta ~0.1) and rings ~2 s after a stop
+    goal_time: 3.0
     stopped_velocity_tolerance: 0.02  # |v| below this counts as stopped
     # per joint: trajectory (path) and goal tolerance on position; 0 = not enforced
     xgantry_baselink:    {trajectory: 0.05, goal: 0.002}

@@ -1,4 +1,5 @@
-# As control_msgs/JointTolerance: 0 = not enforced, -1 = no tolerance at all (any error fails)
+# As control_msgs/JointTolerance (ros_controllers' semantics): > 0 replaces the controller's default
+# tolerance, 0 keeps the default, < 0 removes it (not enforced: any error is accepted).
 string name
 float64 position
 float64 velocity

@@ -1,0 +1,1 @@
+"""The thesis' Ch. V experiments (definitions, runs, plots). See ``definitions`` for every parameter."""

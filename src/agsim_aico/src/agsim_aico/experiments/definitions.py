@@ -1,0 +1,106 @@
+"""Every experiment of Ch. V with its parameters (arm_gantry_facts.md), as functions returning a run.
+
+Arm-gantry (Sec. 5.1): T = 100, h = 0.1 s (10 s motions; the thesis gives neither). With B = h I and
+H = I the control cost is sum |dq/h|^2, so the terminal error at rho_T = 1e3 scales with 1/h^2:
+h = 0.05 s ends 6 mm from the goal (and 48 mm with experiment 2's H), h = 0.1 s 1.6 mm; joint speeds
+stay below 0.2 m/s and 0.3 rad/s, far inside the limits (1 m/s gantry, 2.97-6.98 rad/s arm).
+
+Unicycle (Sec. 5.2): h = 0.01 s, H = 1, Q = diag(1e-6, 1e-6, 0, 1e-6), start (-100, 20, 0, 100).
+Obstacle fields (not given in the thesis; rows (cx, cy, radius), safety distance eps = 2 m) go
+from the start to (-10, 30) with T = 100 (100 m of path for 90.6 m of distance), and the field
+of Fig. 42 to (-13.25, 26.5) with T = 90; the over-constrained field is a wall of overlapping
+circles across the whole corridor. The disturbance runs (Figs. 44-45) use experiment 8's goal
+(0, 0) and T = 110 so that a path exists for both disturbances.
+"""
+import time
+
+import numpy as np
+
+from agsim_aico import arm, unicycle
+from agsim_aico.solver import AICO
+
+ARM_T, ARM_H = 100, 0.1
+ARM_OPTIONS = dict(alpha=0.8, cost_tol=1e-4, x_tol=1e-3)
+H_NON_UNIFORM = np.diag([10.0, 5.0, 1, 1, 1, 1, 1, 1, 1])
+UNI_START = np.array([-100.0, 20.0, 0.0, 100.0])
+UNI_OPTIONS = dict(alpha=1.0, max_sweeps=60)
+EPS = 2.0
+FIELDS = {
+    "one": [(-50.0, 10.0, 3.0)],
+    "three": [(-75.0, 21.0, 3.0), (-50.0, 27.5, 3.0), (-28.0, 26.0, 3.0)],
+    "over_constrained": [(-55.0, float(y), 3.0) for y in range(-40, 95, 5)],
+}
+OVER_CONSTRAINED_SWEEPS = 15
+FIG42_FIELD = [(-55.0, 14.5, 2.5), (-30.0, 18.5, 2.5)]
+FIG42_GOAL, FIG42_T = np.array([-13.25, 26.5]), 90
+
+
+def timed(solver, init=None):
+    t = time.perf_counter()
+    res = solver.solve(init)
+    res.wall_time = time.perf_counter() - t
+    return res
+
+
+# ---- arm-gantry ----------------------------------------------------------------------------------
+def arm_reach(robot, H=None, T=ARM_T, h=ARM_H, **options):
+    """Experiments 1 (H = I) and 2 (H = diag(10, 5, 1, ...)): reach the thesis goal."""
+    prob = arm.reach_problem(robot, robot.config.goal_position, T=T, h=h, H=H)
+    return prob, timed(AICO(prob, **{**ARM_OPTIONS, **options}))
+
+
+def exp1(robot):
+    return arm_reach(robot)
+
+
+def exp2(robot):
+    return arm_reach(robot, H=H_NON_UNIFORM)
+
+
+def arm_track(robot, shape, T=ARM_T, h=ARM_H, **options):
+    """Experiments 4 (``shape='sinusoid'``) and 5 (``'ellipse'``): rho = 1e4 at every t."""
+    p0 = robot.fk(robot.config.named_states["thesis_start"])
+    ref = arm.sinusoid_reference(p0, T) if shape == "sinusoid" else arm.ellipse_reference(p0, T)
+    prob = arm.tracking_problem(robot, ref, h=h)
+    return prob, timed(AICO(prob, **{**ARM_OPTIONS, **options})), ref
+
+
+# ---- unicycle ----------------------------------------------------------------------------------
+def uni_reach(goal, T, omega_bounds=(-3.14, 3.14), mu=0.0, gamma=0.0, obstacles=None, start=UNI_START, init=None,
+              **kw):
+    """Experiments 7-10: reaching, optionally around obstacles and under a disturbance (mu, gamma)."""
+    opts = {**UNI_OPTIONS, **{k: kw.pop(k) for k in list(kw) if k in ("alpha", "max_sweeps", "theta", "time_budget")}}
+    prob = unicycle.reach_problem(start, goal, T, omega_bounds=omega_bounds, mu=mu, gamma=gamma, obstacles=obstacles,
+                                  eps=EPS, **kw)
+    return prob, timed(AICO(prob, **opts), init)
+
+
+def exp7():
+    return uni_reach((-10.0, 30.0), 91)
+
+
+def exp8():
+    return uni_reach((0.0, 0.0), 110)
+
+
+def exp9(field, **kw):
+    if field == "over_constrained":
+        kw.setdefault("max_sweeps", OVER_CONSTRAINED_SWEEPS)
+    return uni_reach((-10.0, 30.0), 100, obstacles=FIELDS[field], **kw)
+
+
+def fig42():
+    return uni_reach(FIG42_GOAL, FIG42_T, obstacles=FIG42_FIELD)
+
+
+def exp10(mu, gamma):
+    return uni_reach((0.0, 0.0), 110, mu=mu, gamma=gamma)
+
+
+def exp11(reference_traj, mu=2.0, gamma=0.0, T=87):
+    """Tracking the Fig. 42 path (resampled to T + 1 points) under (mu, gamma), omega in [-10, 10]."""
+    ref = unicycle.resample_path(reference_traj[:, :2], T + 1)
+    start = np.array([-100.0, 20.0, 0.0, 100.2])
+    prob = unicycle.tracking_problem(start, ref, omega_bounds=(-10.0, 10.0), mu=mu, gamma=gamma,
+                                     obstacles=FIG42_FIELD, eps=EPS)
+    return prob, timed(AICO(prob, **UNI_OPTIONS)), ref

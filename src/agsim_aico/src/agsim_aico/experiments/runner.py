@@ -1,0 +1,217 @@
+"""Run the thesis experiments, write the figures (PNG) and a results table (JSON and Markdown)."""
+import argparse
+import json
+import os
+import sys
+import time
+
+import numpy as np
+
+from agsim_aico import feedback_law, rollout
+from agsim_aico.experiments import definitions as d
+from agsim_aico.experiments import plots
+
+NAMES = ["arm1", "arm2", "arm4", "arm5", "uni7", "uni8", "uni9", "uni10", "uni11"]
+
+
+def _row(name, prob, res, final_error, **extra):
+    """One results-table row; ``violations`` holds only the constraints exceeded beyond their tolerance."""
+    tol = {c.name: c.tol for c in prob.constraints}
+    viol = {k: round(float(v), 6) for k, v in res.violations.items() if v > tol.get(k, 0.0) and not k.startswith("raw")}
+    return {"experiment": name, "status": res.status, "reason": res.reason, "sweeps": res.sweeps,
+            "solve_time_s": round(res.solve_time, 4), "final_error_m": round(float(final_error), 5),
+            "cost": round(float(res.cost), 5), "violations": viol, **extra}
+
+
+class Runner:
+    def __init__(self, out):
+        self.out, self.rows, self.cache = out, [], {}
+        os.makedirs(out, exist_ok=True)
+        self._robot = None
+
+    @property
+    def robot(self):
+        if self._robot is None:
+            from agsim_description import load_model
+            self._robot = load_model()
+        return self._robot
+
+    def png(self, name):
+        return os.path.join(self.out, name + ".png")
+
+    def cached(self, key, fn):
+        if key not in self.cache:
+            self.cache[key] = fn()
+        return self.cache[key]
+
+    # ---- arm ----------------------------------------------------------------------------------
+    def _ee(self, X):
+        return np.array([self.robot.fk(q) for q in X])
+
+    def arm1(self):
+        prob, res = self.cached("arm1", lambda: d.exp1(self.robot))
+        goal = np.asarray(self.robot.config.goal_position)
+        P = self._ee(res.trajectory)
+        plots.ee_path_3d(self.png("fig18_arm1_ee_path"), "Fig. 18: end-effector path, target reaching (H = I)",
+                         [("AICO", P, "b-")], [("start", P[0], "o"), ("goal", goal, "*")])
+        plots.cost_over_sweeps(self.png("fig19_arm1_cost"), "Fig. 19: trajectory cost over sweeps", res)
+        law = feedback_law(prob, res)
+        Xc, _ = rollout(prob.model, prob.x0, law)
+        self.rows.append(_row("arm1 reach H=I", prob, res, np.linalg.norm(P[-1] - goal),
+                              closed_loop_error_m=round(float(np.linalg.norm(self.robot.fk(Xc[-1]) - goal)), 5)))
+
+    def arm2(self):
+        p1, r1 = self.cached("arm1", lambda: d.exp1(self.robot))
+        prob, res = self.cached("arm2", lambda: d.exp2(self.robot))
+        goal = np.asarray(self.robot.config.goal_position)
+        P1, P2 = self._ee(r1.trajectory), self._ee(res.trajectory)
+        plots.ee_path_3d(self.png("fig21_arm2_ee_paths"), "Fig. 21: end-effector paths, uniform vs non-uniform H",
+                         [("H = I", P1, "b-"), ("H = diag(10,5,1,..)", P2, "r-")],
+                         [("start", P1[0], "o"), ("goal", goal, "*")])
+        t = np.arange(prob.T + 1) * prob.model.h
+        runs = [("H = I", r1.trajectory), ("H = diag(10,5,1,..)", res.trajectory)]
+        plots.joints_compare(self.png("fig22_arm2_gantry_joints"), "Fig. 22: XY-gantry joints", t, runs, [0, 1])
+        plots.joints_compare(self.png("fig23_arm2_arm_joints"), "Fig. 23: arm joints", t, runs, list(range(2, 9)))
+        g = [float(np.abs(r.trajectory[-1, :2] - r.trajectory[0, :2]).sum()) for r in (r1, res)]
+        self.rows.append(_row("arm2 reach H=diag(10,5,1..)", prob, res, np.linalg.norm(P2[-1] - goal),
+                              gantry_travel_m=round(g[1], 4), gantry_travel_H_I_m=round(g[0], 4)))
+
+    def _track(self, shape, figs, title):
+        prob, res, ref = d.arm_track(self.robot, shape)
+        P = self._ee(res.trajectory)
+        t = np.arange(prob.T + 1) * prob.model.h
+        plots.ee_path_3d(self.png(figs[0]), f"{title}: end-effector path",
+                         [("reference", ref, "r--"), ("AICO", P, "b-")])
+        plots.axes_compare(self.png(figs[1]), f"{title}: reference vs tracked", t, ref, P)
+        err = np.linalg.norm(P - ref, axis=1)
+        self.rows.append(_row(f"{shape} tracking", prob, res, err[-1], max_tracking_error_m=round(float(err.max()), 5),
+                              rms_tracking_error_m=round(float(np.sqrt(np.mean(err ** 2))), 5)))
+
+    def arm4(self):
+        self._track("sinusoid", ["fig27_arm4_sinusoid_ee_path", "fig28_arm4_sinusoid_ref_vs_tracked"], "Figs. 27-28")
+
+    def arm5(self):
+        self._track("ellipse", ["fig30_arm5_ellipse_ee_path", "fig31_arm5_ellipse_ref_vs_tracked"], "Figs. 30-31")
+
+    # ---- unicycle -----------------------------------------------------------------------------
+    def _uni_reach_figs(self, prob, res, figs, title, bound):
+        X = res.trajectory
+        t = np.arange(prob.T + 1) * prob.model.h
+        plots.xy(self.png(figs[0]), f"{title}: xy-trajectory", [("AICO", X, "b-")],
+                 points=[("start", prob.x0[:2], "go"), ("goal", prob.goal, "r*")])
+        plots.series(self.png(figs[1]), f"{title}: linear velocity v", t, [("v", X[:, 3], "b-")], "v (m/s)")
+        w = np.diff(X[:, 2]) / prob.model.h
+        plots.series(self.png(figs[2]), f"{title}: angular velocity", t, [("omega", w, "b-")], "omega (rad/s)",
+                     bounds=[-bound, bound])
+
+    def _uni_row(self, name, prob, res, **extra):
+        X = res.trajectory
+        w = np.diff(X[:, 2]) / prob.model.h
+        err = np.linalg.norm(X[-1, :2] - prob.goal) if hasattr(prob, "goal") else np.nan
+        law = feedback_law(prob, res)
+        Xc, _ = rollout(prob.model, prob.x0, law)
+        cl = np.linalg.norm(Xc[-1, :2] - prob.goal) if hasattr(prob, "goal") else np.nan
+        self.rows.append(_row(name, prob, res, err, max_abs_omega=round(float(np.abs(w).max()), 4),
+                              v_range=[round(float(X[:, 3].min()), 4), round(float(X[:, 3].max()), 4)],
+                              closed_loop_error_m=round(float(cl), 5), **extra))
+
+    def uni7(self):
+        prob, res = self.cached("uni7", d.exp7)
+        self._uni_reach_figs(prob, res, ["fig35_uni7_xy", "fig36_uni7_v", "fig37_uni7_omega"],
+                             "Figs. 35-37 (T = 91)", 3.14)
+        self._uni_row("uni7 reach exact T", prob, res)
+
+    def uni8(self):
+        prob, res = self.cached("uni8", d.exp8)
+        self._uni_reach_figs(prob, res, ["fig38_uni8_xy", "fig39_uni8_v", "fig40_uni8_omega"],
+                             "Figs. 38-40 (T = 110)", 3.14)
+        self._uni_row("uni8 reach inexact T", prob, res)
+
+    def uni9(self):
+        runs = []
+        for f in d.FIELDS:
+            prob, res = d.exp9(f)
+            runs.append((f, prob, res))
+            dmin = float(prob.collision.distances(res.trajectory).min())
+            self._uni_row(f"uni9 field {f}", prob, res, min_clearance_minus_eps_m=round(dmin - d.EPS, 4))
+        plots.fields(self.png("fig41_uni9_fields"), "Fig. 41: obstacle fields (dotted: safety distance)", runs, d.EPS)
+        prob, res = self.cached("fig42", d.fig42)
+        obs = np.column_stack([prob.collision.c, prob.collision.rad])
+        plots.xy(self.png("fig42_uni9_field_path"), "Fig. 42: xy-trajectory in an obstacle field",
+                 [("AICO", res.trajectory, "b-")], obs, d.EPS,
+                 [("start", prob.x0[:2], "go"), ("goal", prob.goal, "r*")])
+        t = np.arange(prob.T + 1) * prob.model.h
+        plots.series(self.png("fig43_uni9_field_omega"), "Fig. 43: angular velocity for Fig. 42", t,
+                     [("omega", np.diff(res.trajectory[:, 2]) / prob.model.h, "b-")], "omega (rad/s)", [-3.14, 3.14])
+        dmin = float(prob.collision.distances(res.trajectory).min())
+        self._uni_row("uni9 Fig. 42 field", prob, res, min_clearance_minus_eps_m=round(dmin - d.EPS, 4))
+
+    def uni10(self):
+        _, free = self.cached("uni8", d.exp8)
+        for (mu, gamma), fig in [((0.0, -5.0), "fig44_uni10_dist_0_-5"), ((2.5, 2.5), "fig45_uni10_dist_2.5_2.5")]:
+            prob, res = d.exp10(mu, gamma)
+            plots.xy(self.png(fig), f"xy-trajectories with and without disturbance (mu = {mu}, gamma = {gamma} m/s)",
+                     [("no disturbance", free.trajectory, "r--"), ("with disturbance", res.trajectory, "b-")],
+                     points=[("start", prob.x0[:2], "go"), ("goal", prob.goal, "r*")])
+            self._uni_row(f"uni10 disturbance mu={mu} gamma={gamma}", prob, res)
+
+    def uni11(self):
+        _, ref_res = self.cached("fig42", d.fig42)
+        prob, res, ref = d.exp11(ref_res.trajectory)
+        h = prob.model.h
+        w_ref = np.diff(ref_res.trajectory[:, 2])[: prob.T] / h
+        Xd = [prob.x0]
+        for t in range(prob.T):
+            Xd.append(prob.model.step(Xd[-1], [w_ref[t]]))
+        Xd = np.array(Xd)
+        obs = np.column_stack([prob.collision.c, prob.collision.rad])
+        plots.xy(self.png("fig46_uni11_tracking_disturbance"), "Fig. 46: tracking with mu = 2.0 m/s, gamma = 0",
+                 [("reference (Fig. 42)", ref, "r-"), ("disturbed, not accounted", Xd, "g-"),
+                  ("tracked (AICO)", res.trajectory, "b-")], obs, d.EPS)
+        t = np.arange(prob.T + 1) * h
+        plots.series(self.png("fig47_uni11_omega"), "Fig. 47: angular velocity with and without disturbance", t,
+                     [("reference", w_ref, "r-"), ("tracked", np.diff(res.trajectory[:, 2]) / h, "b-")],
+                     "omega (rad/s)", [-10, 10])
+        err = np.linalg.norm(res.trajectory[:, :2] - ref, axis=1)
+        errd = np.linalg.norm(Xd[:, :2] - ref, axis=1)
+        self._uni_row("uni11 tracking under disturbance", prob, res, max_tracking_error_m=round(float(err.max()), 4),
+                      max_error_not_accounted_m=round(float(errd.max()), 4))
+
+    def write_table(self):
+        with open(os.path.join(self.out, "results.json"), "w") as f:
+            json.dump(self.rows, f, indent=1)
+        cols = ["experiment", "status", "sweeps", "solve_time_s", "final_error_m", "cost"]
+        lines = ["| " + " | ".join(cols + ["constraint violations", "other"]) + " |",
+                 "|" + "---|" * (len(cols) + 2)]
+        for r in self.rows:
+            viol = ", ".join(f"{k} {v:g}" for k, v in r["violations"].items()) or "none"
+            other = ", ".join(f"{k} {v}" for k, v in r.items() if k not in cols + ["violations", "reason"])
+            lines.append("| " + " | ".join(str(r[c]) for c in cols) + f" | {viol} | {other} |")
+        with open(os.path.join(self.out, "results.md"), "w") as f:
+            f.write("# AICO experiments (thesis Ch. V)\n\n" + "\n".join(lines) + "\n")
+        return "\n".join(lines)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description="Reproduce the thesis' AICO experiments (figures + results table).")
+    ap.add_argument("--out", default="out/aico", help="output directory (default out/aico)")
+    ap.add_argument("--only", default="", help="comma-separated subset of: " + ",".join(NAMES))
+    a = ap.parse_args(argv)
+    names = [n.strip() for n in a.only.split(",") if n.strip()] or NAMES
+    bad = [n for n in names if n not in NAMES]
+    if bad:
+        ap.error(f"unknown experiment(s) {bad}; choose from {NAMES}")
+    r = Runner(a.out)
+    t0 = time.perf_counter()
+    for i, n in enumerate(names, 1):
+        print(f"[{i}/{len(names)}] {n} ...", flush=True)
+        t = time.perf_counter()
+        getattr(r, n)()
+        print(f"[{i}/{len(names)}] {n} done in {time.perf_counter() - t:.1f} s", flush=True)
+    print(r.write_table())
+    print(f"figures and results.json / results.md in {a.out} ({time.perf_counter() - t0:.1f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

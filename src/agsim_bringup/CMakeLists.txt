@@ -1,0 +1,17 @@
+cmake_minimum_required(VERSION 3.10)
+project(agsim_bringup)
+
+find_package(catkin REQUIRED)
+catkin_python_setup()
+catkin_package()
+
+catkin_install_python(PROGRAMS scripts/demo
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+
+install(DIRECTORY rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+if(CATKIN_ENABLE_TESTING)
+  find_package(rostest REQUIRED)
+  catkin_install_python(PROGRAMS test/test_demo_quick.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+  add_rostest(test/demo_quick.test)
+endif()

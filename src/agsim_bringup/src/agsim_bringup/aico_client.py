@@ -1,0 +1,59 @@
+"""Client of the AICO node's plan services (agsim_aico/PlanReach, agsim_aico/PlanTracking), found by type."""
+import time
+
+import numpy as np
+
+from agsim_bringup import ros_io
+from agsim_bringup.plan import Plan
+
+REACH, TRACK = "agsim_aico/PlanReach", "agsim_aico/PlanTracking"
+
+
+class NotSupported(Exception):
+    """The node's services cannot express this problem (the caller falls back to the library)."""
+
+
+def plan(services, exp, joint_names, start):
+    """Plan ``exp`` with the AICO node (not executed by the node: the demo executes and records it)."""
+    import rospy
+    from geometry_msgs.msg import Point
+    t = REACH if exp.kind == "reach" else TRACK
+    if t not in services:
+        raise NotSupported(f"no {t} service among {sorted(services)}")
+    proxy, Req = ros_io.service_proxy(services[t], t)
+    req = Req()
+    req.h = float(exp.h)
+    req.H_diag = [] if exp.H is None else [float(v) for v in exp.H]
+    req.start = [float(v) for v in start]
+    req.execute = False
+    if exp.kind == "reach":
+        req.goal = Point(x=float(exp.goal[0]), y=float(exp.goal[1]), z=float(exp.goal[2]))
+        req.T = int(exp.T)
+        req.rho_path = float(exp.rho_path)
+        req.rho_final = float(exp.rho_final)
+    else:
+        req.reference = [Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in exp.reference]
+        req.rho = float(exp.rho_track)
+    t0 = time.time()
+    try:
+        res = proxy(req)
+    except rospy.ServiceException as e:
+        raise RuntimeError(f"{services[t]} failed: {e}") from None
+    wall = time.time() - t0
+    if not res.success and not len(res.trajectory.points):
+        raise RuntimeError(f"AICO node: {res.status}: {res.message}")
+    names, tt, q, qd, qdd = ros_io.trajectory_arrays(res.trajectory)
+    idx = [names.index(n) for n in joint_names]
+    p = Plan("aico", f"aico_node {services[t]}", list(joint_names), tt, q[:, idx],
+             None if qd is None else qd[:, idx], None if qdd is None else qdd[:, idx], wall,
+             float(res.solve_time), [], float(res.cost), res.status == "converged",
+             f"{res.status} ({res.message}); sweeps {res.sweeps}")
+    p.extras = {"sweeps": int(res.sweeps), "node_success": bool(res.success)}
+    if exp.kind == "reach":
+        p.extras["node_final_ee_error"] = float(res.final_ee_error)
+    else:
+        p.extras["node_rms_tracking_error"] = float(res.rms_tracking_error)
+        p.extras["node_max_tracking_error"] = float(res.max_tracking_error)
+    if not np.all(np.isfinite(p.q)):
+        raise RuntimeError("AICO node returned a non-finite trajectory")
+    return p

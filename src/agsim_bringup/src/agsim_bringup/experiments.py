@@ -1,0 +1,161 @@
+"""The thesis' arm-gantry experiments (Ch. V, facts sheet 1-6) as data: problem, planners, figures, claims.
+
+References that the thesis does not give (sinusoid, ellipse) are defined here, starting at the start
+configuration's end effector so that t = 0 is on the reference.
+"""
+from dataclasses import dataclass, field
+from typing import List, Optional
+
+import numpy as np
+
+START = np.array([0.25, -0.25, 3.1415, 0.9494, 0.0, 2.3, 0.0, -1.5, 0.0])
+GOAL = np.array([2.73, -2.11, 1.55])
+START_EE = np.array([0.9868, -2.1101, 1.5580])   # FK of START (facts sheet)
+H_NONUNIFORM = (10.0, 5.0, 1, 1, 1, 1, 1, 1, 1)
+
+# reaching: T steps of h seconds; tracking: T steps of h seconds
+REACH_T, REACH_H = 100, 0.1
+TRACK_T, TRACK_H = 100, 0.1
+SINE_LENGTH, SINE_AMPLITUDE, SINE_PERIODS = 1.2, 0.15, 1.0
+ELLIPSE_A, ELLIPSE_B = 0.40, 0.20
+
+
+def sine_reference(T=TRACK_T, start=START_EE, length=SINE_LENGTH, amplitude=SINE_AMPLITUDE,
+                   periods=SINE_PERIODS):
+    """(T+1, 3), horizontal: x advances by ``length`` while y = y0 + A sin(2 pi periods s), s = t / T; z constant.
+
+    Horizontal, in the plane of the end effector's start height: the start configuration has joint_u
+    near its limit and the x gantry at its lower limit, so the references keep z and x >= x0.
+    """
+    s = np.linspace(0.0, 1.0, T + 1)
+    ref = np.tile(np.asarray(start, float), (T + 1, 1))
+    ref[:, 0] += length * s
+    ref[:, 1] += amplitude * np.sin(2 * np.pi * periods * s)
+    return ref
+
+
+def ellipse_reference(T=TRACK_T, start=START_EE, a=ELLIPSE_A, b=ELLIPSE_B):
+    """(T+1, 3): one turn of a horizontal ellipse (semi-axes a along x, b along y) through the start point.
+
+    Centre = start + (a, 0, 0); the point starts at the -x vertex, turns counter-clockwise seen from
+    above and is back at the start at t = T.
+    """
+    s = np.linspace(0.0, 1.0, T + 1)
+    c = np.asarray(start, float) + np.array([a, 0.0, 0.0])
+    ref = np.tile(c, (T + 1, 1))
+    ref[:, 0] -= a * np.cos(2 * np.pi * s)
+    ref[:, 1] -= b * np.sin(2 * np.pi * s)
+    return ref
+
+
+@dataclass
+class ArmExperiment:
+    number: int
+    key: str
+    title: str
+    kind: str                       # "reach" or "track"
+    planners: List[str]             # "aico", "rrt"
+    figures: str                    # thesis figures it reproduces
+    snapshot_figure: str            # the RViz snapshot figure
+    snapshot_planner: str           # whose run the snapshots show
+    claim: str                      # the thesis' claim
+    T: int = REACH_T
+    h: float = REACH_H
+    H: Optional[tuple] = None       # diag of the control cost (None = I)
+    goal: Optional[np.ndarray] = None
+    reference: Optional[np.ndarray] = None
+    rho_path: float = 1e-3
+    rho_final: float = 1e3
+    rho_track: float = 1e4
+    compare_with: Optional[int] = None   # experiment whose AICO run this one compares against
+    extras: dict = field(default_factory=dict)
+
+    @property
+    def duration(self):
+        return self.T * self.h
+
+    def targets(self):
+        """(T+1, 3) task-space targets y*_{0:T}."""
+        if self.kind == "reach":
+            return np.tile(self.goal, (self.T + 1, 1))
+        return self.reference
+
+    def precisions(self):
+        if self.kind == "reach":
+            rho = np.full(self.T + 1, self.rho_path)
+            rho[-1] = self.rho_final
+            return rho
+        return np.full(self.T + 1, self.rho_track)
+
+    def aico_key(self):
+        """Identical AICO problems share one plan (experiment 3 reuses 1's, 6 reuses 5's)."""
+        return (self.kind, self.T, self.h, self.H, None if self.goal is None else tuple(np.round(self.goal, 6)),
+                None if self.reference is None else round(float(np.sum(self.reference)), 6))
+
+
+def references():
+    """(sine, ellipse, description, source): agsim_aico's references where it defines them, else this module's."""
+    try:
+        from agsim_aico import arm as aarm
+        sine = np.asarray(aarm.sinusoid_reference(START_EE, TRACK_T), float)
+        ellipse = np.asarray(aarm.ellipse_reference(START_EE, TRACK_T), float)
+        return sine, ellipse, {4: _describe(sine, "sinusoid"), 5: _describe(ellipse, "ellipse")}, "agsim_aico.arm"
+    except (ImportError, AttributeError, TypeError):
+        sine, ellipse = sine_reference(), ellipse_reference()
+        return sine, ellipse, {4: _describe(sine, "sinusoid"), 5: _describe(ellipse, "ellipse")}, \
+            "agsim_bringup.experiments"
+
+
+def _describe(ref, shape):
+    lo, hi = ref.min(axis=0), ref.max(axis=0)
+    span = ", ".join(f"{a} {lo[k]:.3f}..{hi[k]:.3f} m" for k, a in enumerate("xyz"))
+    return f"{shape} of {len(ref)} points from the start end effector ({span})"
+
+
+def arm_experiments():
+    sine, ellipse, described, source = references()
+    return [
+        ArmExperiment(1, "reach_uniform", "Target reaching, uniform control cost (H = I)", "reach", ["aico"],
+                      "Figs. 17-19", "Fig. 17", "aico",
+                      "The arm-gantry reaches the goal (2.73, -2.11, 1.55) m in the given time; the trajectory "
+                      "cost falls over the iterations (Figs. 18-19).", goal=GOAL),
+        ArmExperiment(2, "reach_nonuniform", "Target reaching, non-uniform control cost H = diag(10, 5, 1, ..., 1)",
+                      "reach", ["aico"], "Figs. 20-23", "Fig. 20", "aico",
+                      "With the gantry's control cost raised the inferred trajectory moves the gantry less and "
+                      "uses the arm's range of motion more (Figs. 21-23).", goal=GOAL, H=H_NONUNIFORM,
+                      compare_with=1),
+        ArmExperiment(3, "reach_aico_vs_rrt", "Target reaching: AICO vs RRT", "reach", ["aico", "rrt", "rrt_raw"],
+                      "Figs. 24-25", "Fig. 24", "rrt",
+                      "RRT only finds a feasible path, not an optimal one; AICO infers the optimal trajectory "
+                      "(Fig. 25).", goal=GOAL),
+        ArmExperiment(4, "track_sine", "Sinusoidal reference tracking", "track", ["aico"], "Figs. 26-28", "Fig. 26",
+                      "aico", "The inferred trajectory tracks the sinusoidal reference very well (Figs. 27-28).",
+                      T=TRACK_T, h=TRACK_H, reference=sine,
+                      extras={"reference": described[4], "reference_source": source}),
+        ArmExperiment(5, "track_ellipse", "Elliptical reference tracking", "track", ["aico"], "Figs. 29-31",
+                      "Fig. 29", "aico",
+                      "The inferred trajectory tracks the elliptical reference very well (Figs. 30-31).",
+                      T=TRACK_T, h=TRACK_H, reference=ellipse,
+                      extras={"reference": described[5], "reference_source": source}),
+        ArmExperiment(6, "track_ellipse_aico_vs_rrt", "Elliptical tracking: AICO vs RRT (position-only waypoints)",
+                      "track", ["aico", "rrt"], "Figs. 32-34", "Fig. 32", "rrt",
+                      "Both track the ellipse, with errors of the same order; AICO is slightly better than RRT "
+                      "(MoveIt keeps the start orientation for position-only waypoints) (Figs. 33-34).",
+                      T=TRACK_T, h=TRACK_H, reference=ellipse, compare_with=5,
+                      extras={"reference": described[5], "reference_source": source}),
+    ]
+
+
+def select(experiments, only=None, quick=False):
+    """Experiments to run: ``only`` = list of numbers or keys; ``quick`` = experiment 3 alone."""
+    if quick and not only:
+        only = ["3"]
+    if not only:
+        return list(experiments)
+    want = {str(o).strip() for o in only}
+    chosen = [e for e in experiments if str(e.number) in want or e.key in want]
+    unknown = want - {str(e.number) for e in chosen} - {e.key for e in chosen}
+    if unknown:
+        raise ValueError(f"unknown experiment(s) {sorted(unknown)}; known: "
+                         + ", ".join(f"{e.number} ({e.key})" for e in experiments))
+    return chosen

@@ -1,0 +1,316 @@
+"""The demo's report: each thesis claim beside the measured result, tables, RViz images and plots."""
+import glob
+import json
+import os
+import platform
+import time
+
+import numpy as np
+
+from agsim_bringup.record import dump_json
+from agsim_bringup.report import Doc, fmt
+
+FINAL_ERROR_OK = 0.005      # m: "reaches the goal" in simulation
+TRACK_OK = 0.010            # m: mean tracking error for "tracks very well"
+
+
+def _g(d, *keys, default=None):
+    for k in keys:
+        if not isinstance(d, dict) or k not in d:
+            return default
+        d = d[k]
+    return d
+
+
+LABEL = {"aico": "AICO", "rrt": "RRT", "rrt_raw": "RRT (not simplified)"}
+
+
+def mm(v):
+    return fmt(v, "mm", 1e3)
+
+
+def xyz_mm(v):
+    if v is None:
+        return "n/a"
+    return "(" + ", ".join(fmt(x, "", 1e3, 2) for x in v) + ") mm"
+
+
+def headline(exps):
+    """Rows (experiment, thesis claim, measured, verdict) and the machine-readable checks."""
+    rows, checks = [], {}
+
+    def runs(n):
+        return _g(exps, n, "runs", default={}) or {}
+
+    r1 = runs(1).get("aico")
+    if r1:
+        pe, ee = _g(r1, "planned", "final_error_m"), _g(r1, "executed", "final_error_m")
+        hist = _g(r1, "planned", "cost_history", default=[]) or []
+        falls = len(hist) > 1 and hist[-1] < hist[0]
+        ok = ee is not None and ee < FINAL_ERROR_OK and falls
+        rows.append(["1 (Figs. 17-19)", "reaches the goal in the given time; the cost falls over the iterations",
+                     f"final EE error planned {mm(pe)}, executed in sim {mm(ee)}; cost {fmt(hist[0] if hist else None)}"
+                     f" -> {fmt(hist[-1] if hist else None)} in {max(0, len(hist) - 1)} sweeps",
+                     "reproduced" if ok else "differs"])
+        checks["exp1_final_error_executed_m"] = ee
+    r2, b1 = runs(2).get("aico"), r1
+    if r2:
+        g2, a2 = _g(r2, "planned", "gantry_travel_m"), _g(r2, "planned", "arm_travel_rad")
+        g1, a1 = _g(b1, "planned", "gantry_travel_m"), _g(b1, "planned", "arm_travel_rad")
+        ee = _g(r2, "executed", "final_error_m")
+        if g1 is not None:
+            ok = g2 < g1 and a2 > a1
+            meas = (f"gantry travel {fmt(g1, 'm')} (H = I) -> {fmt(g2, 'm')} (non-uniform); arm joint travel "
+                    f"{fmt(a1, 'rad')} -> {fmt(a2, 'rad')}; final EE error executed {mm(ee)}")
+        else:
+            ok = None
+            meas = f"gantry travel {fmt(g2, 'm')}, arm {fmt(a2, 'rad')} (no H = I run to compare)"
+        rows.append(["2 (Figs. 20-23)", "non-uniform H: the gantry moves less, the arm more", meas,
+                     "reproduced" if ok else ("differs" if ok is False else "partly (no baseline)")])
+        checks["exp2_gantry_travel_m"] = g2
+        checks["exp1_gantry_travel_m"] = g1
+    a3, r3, w3 = runs(3).get("aico"), runs(3).get("rrt"), runs(3).get("rrt_raw")
+    if a3 or r3:
+        la, lr = _g(a3, "planned", "ee_path_length_m"), _g(r3, "planned", "ee_path_length_m")
+        lw = _g(w3, "planned", "ee_path_length_m")
+        ja, jr = _g(a3, "executed", "ee_jerk_rms"), _g(r3, "executed", "ee_jerk_rms")
+        ea, er = _g(a3, "executed", "final_error_m"), _g(r3, "executed", "final_error_m")
+        if la is None or lr is None:
+            v3 = "failed"
+        elif la > lr:
+            v3 = "differs: RRT's path is shorter"
+        elif lr / la - 1 < 0.01:
+            raw = f"; the unsimplified RRT path is {100 * (lw / la - 1):.0f} % longer" if lw else ""
+            v3 = (f"partly: RRT's simplified path is as short as AICO's ({100 * (lr / la - 1):.2f} % longer: its IK "
+                  "goal is the gantry-only pose)" + raw
+                  + (f"; RRT's executed jerk is {jr / ja:.1f}x AICO's" if ja and jr else ""))
+        else:
+            v3 = "reproduced"
+        rows.append(["3 (Figs. 24-25)", "RRT finds a feasible, not an optimal path; AICO's is optimal",
+                     f"EE path length AICO {fmt(la, 'm')} vs RRT {fmt(lr, 'm')} (RRT not simplified "
+                     f"{fmt(lw, 'm')}; straight line {fmt(_g(a3, 'straight_line_m'), 'm', digits=4)}); executed EE "
+                     f"jerk RMS AICO {fmt(ja, 'm/s^3')} vs "
+                     f"RRT {fmt(jr, 'm/s^3')}; final EE error executed AICO {mm(ea)}, RRT {mm(er)}",
+                     v3])
+        pfe = _g(a3, "planned", "final_error_m")
+        checks.update(exp3_aico_path_m=la, exp3_rrt_path_m=lr, exp3_rrt_raw_path_m=lw,
+                      exp3_aico_final_error_executed_m=ea,
+                      exp3_rrt_final_error_executed_m=er, exp3_aico_planned_final_error_m=pfe)
+    for n, shape in ((4, "sinusoidal"), (5, "elliptical")):
+        r = runs(n).get("aico")
+        if r:
+            mp, me = _g(r, "planned", "tracking_mean_m"), _g(r, "executed", "tracking_mean_m")
+            if mp is None or mp >= TRACK_OK:
+                verdict = "differs"
+            elif me is None or me < TRACK_OK:
+                verdict = "reproduced"
+            else:
+                verdict = f"partly: the plan tracks, the execution in the simulator is {mm(me)} off on average"
+            rows.append([f"{n} (Figs. {'26-28' if n == 4 else '29-31'})",
+                         f"the inferred trajectory tracks the {shape} reference very well",
+                         f"mean tracking error planned {mm(mp)}, executed {mm(me)}; RMS per axis (x, y, z) planned "
+                         f"{xyz_mm(_g(r, 'planned', 'tracking_rms_xyz'))}, executed "
+                         f"{xyz_mm(_g(r, 'executed', 'tracking_rms_xyz'))}",
+                         verdict])
+            checks[f"exp{n}_tracking_mean_planned_m"] = mp
+    a6, r6 = runs(6).get("aico"), runs(6).get("rrt")
+    if a6 or r6:
+        ma, mr = _g(a6, "executed", "path_error_mean_m"), _g(r6, "executed", "path_error_mean_m")
+        pa, pr = _g(a6, "planned", "path_error_mean_m"), _g(r6, "planned", "path_error_mean_m")
+        if pa is None or pr is None:
+            verdict = "failed"
+        else:
+            same_order = pr > 0 and pa > 0 and 0.1 <= pa / pr <= 10
+            exec_better = ma is not None and mr is not None and ma <= mr
+            if pa <= pr and same_order:
+                verdict = "reproduced"
+            elif pa <= pr:
+                verdict = (f"partly: AICO is better, by far in the plan (x{pr / max(pa, 1e-12):.0f}, not the same "
+                           "order)" + (f", x{mr / max(ma, 1e-12):.1f} executed" if exec_better else
+                                       "; executed, RRT is better"))
+            else:
+                verdict = "differs: RRT tracks better"
+        rows.append(["6 (Figs. 32-34)", "errors of AICO and RRT are of the same order; AICO slightly better",
+                     f"mean distance to the ellipse, planned AICO {mm(pa)} vs RRT {mm(pr)}; executed AICO {mm(ma)} "
+                     f"vs RRT {mm(mr)}; RMS per axis executed AICO {xyz_mm(_g(a6, 'executed', 'path_error_rms_xyz'))}"
+                     f", RRT {xyz_mm(_g(r6, 'executed', 'path_error_rms_xyz'))}", verdict])
+        checks.update(exp6_aico_path_error_m=pa, exp6_rrt_path_error_m=pr)
+    for n, e in sorted(exps.items()):
+        if e["errors"] and not e["runs"]:
+            rows.append([str(n), e["claim"], "; ".join(e["errors"]), "failed"])
+    return rows, checks
+
+
+def contacts_text(x):
+    pairs = x.get("contact_pairs") or []
+    return f"{x.get('contact_count', 'n/a')}" + (f" ({', '.join(pairs[:4])})" if pairs else "")
+
+
+def metric_rows(res):
+    """Per-experiment table: metric x (planner planned / executed)."""
+    cols = []
+    for planner in ("aico", "rrt", "rrt_raw"):
+        m = res["runs"].get(planner)
+        if m:
+            name = LABEL[planner]
+            cols.append((f"{name} planned", m.get("planned", {})))
+            cols.append((f"{name} executed (sim)", m.get("executed", {})))
+    spec = [
+        ("final EE error", "final_error_m", mm),
+        ("EE path length", "ee_path_length_m", lambda v: fmt(v, "m")),
+        ("gantry travel |dx|+|dy|", "gantry_travel_m", lambda v: fmt(v, "m")),
+        ("arm joint travel", "arm_travel_rad", lambda v: fmt(v, "rad")),
+        ("EE jerk (RMS)", "ee_jerk_rms", lambda v: fmt(v, "m/s^3")),
+        ("duration", "duration_s", lambda v: fmt(v, "s")),
+        ("tracking error at the reference's times, RMS (x, y, z)", "tracking_rms_xyz", xyz_mm),
+        ("tracking error at the reference's times, max (x, y, z)", "tracking_max_xyz", xyz_mm),
+        ("distance to the reference path, RMS (x, y, z)", "path_error_rms_xyz", xyz_mm),
+        ("distance to the reference path, mean", "path_error_mean_m", mm),
+        ("executed vs planned EE, max", "deviation_from_plan_max_m", mm),
+        ("executed vs planned final EE", "final_vs_planned_m", mm),
+        ("max joint speed / velocity limit", "max_speed_ratio", lambda v: fmt(v, "", 1, 2)),
+        ("planning wall time", "wall_time_s", lambda v: fmt(v, "s")),
+        ("solver time", "solve_time_s", lambda v: fmt(v, "s")),
+        ("AICO sweeps / final cost", "cost_history",
+         lambda v: f"{len(v) - 1} / {fmt(v[-1])}" if v else "n/a"),
+        ("contacts (action result / contact messages)", "contact_count", None),
+        ("controller result", "error_code", None),
+    ]
+    header = ["metric"] + [c[0] for c in cols]
+    rows = []
+    for label, key, f in spec:
+        vals = []
+        for _, d in cols:
+            if key == "contact_count":
+                vals.append(f"{d['contact_count']} / {d.get('contact_messages', 0)}" if "contact_count" in d else "")
+            elif key == "error_code":
+                vals.append(("SUCCESSFUL" if d.get("success") else f"{d.get('error_code')}: {d.get('error_string')}")
+                            if "success" in d else "")
+            else:
+                v = d.get(key)
+                vals.append("" if v is None else f(v))
+        if any(vals):
+            rows.append([label] + vals)
+    return header, rows
+
+
+def build_report(demo, selected, total, fatal=None):
+    out = demo.out
+    exps = demo.experiments
+    doc = Doc("agsim demo: the thesis' Ch. V experiments in the simulator")
+    rows, checks = headline(exps)
+    doc.p(f"Run {time.strftime('%Y-%m-%d %H:%M:%S %Z')} on {platform.node()} ({os.cpu_count()} cores); "
+          f"total run time **{total:.1f} s** ({total / 60:.1f} min). Experiments: "
+          + ", ".join(str(e.number) for e in selected) + (" (--quick)" if demo.a.quick else "") + ".")
+    if fatal:
+        doc.p(f"**Bring-up failed:** {fatal}")
+    doc.h(2, "Headline: thesis claims beside the measured results")
+    doc.table(["experiment", "thesis claim", "measured here", "verdict"], rows)
+    doc.p("Final errors are the distance of the end effector (origin of `xystagelink_t`, KDL FK of the joint "
+          "states) to the goal or to the reference's last point. 'planned' is the planner's trajectory, 'executed' "
+          "what the pybullet simulator's effort joint-trajectory controller did with it (recorded with rosbag). "
+          "Verdict thresholds: reaching = executed final error < 5 mm; tracking = mean error < 10 mm in the plan "
+          "and in the simulator ('partly' when only the plan). Tracking errors are taken at the reference's "
+          "times; a run with its own timing (RRT's Cartesian path) is compared at the same fraction of its "
+          "duration. 'distance to the reference path' ignores timing (nearest reference point).")
+    first_img = next((img for n in sorted(exps) for img in exps[n]["images"]), None)
+    if first_img:
+        doc.image(first_img, os.path.basename(first_img))
+    doc.h(2, "Components")
+    doc.table(["component", "status", "detail"],
+              [[k, "yes" if ok else "no (missing)", d] for k, (ok, d) in demo.components.items()])
+    # ------------------------------------------------------------------ timing table
+    trows = []
+    for n, e in sorted(exps.items()):
+        for planner, m in e["runs"].items():
+            p, x = m.get("planned", {}), m.get("executed", {})
+            shared = f" (run of exp. {e['shared'][planner]})" if planner in e["shared"] else ""
+            trows.append([f"{n}", LABEL.get(planner, planner) + shared,
+                          fmt(p.get("wall_time_s"), "s"), fmt(p.get("solve_time_s"), "s"),
+                          fmt(p.get("duration_s"), "s"), fmt(x.get("execution_wall_s"), "s"),
+                          mm(x.get("deviation_from_plan_max_m")), mm(x.get("final_vs_planned_m")),
+                          contacts_text(x),
+                          x.get("source", "not executed")])
+    doc.h(2, "Planning, solve and execution times; executed vs planned; contacts")
+    doc.table(["exp.", "planner", "planning call", "solver", "trajectory", "execution (wall)",
+               "max |EE exec - plan|", "final |EE exec - plan|", "contacts", "executed by"], trows)
+    # ------------------------------------------------------------------ per experiment
+    for e in selected:
+        res = exps.get(e.number)
+        doc.h(2, f"Experiment {e.number}: {e.title} ({e.figures})")
+        doc.p(f"**Thesis:** {e.claim}")
+        if e.kind == "reach":
+            doc.p(f"Start q = {list(np.round(e_start(), 4))}; goal {list(e.goal)} m; T = {e.T}, h = {e.h} s; "
+                  f"rho = {e.rho_path:g} for t < T, {e.rho_final:g} at T; H = "
+                  + ("I" if e.H is None else f"diag{tuple(e.H)}") + ".")
+        else:
+            doc.p(f"Reference ({e.extras.get('reference_source', '')}): {e.extras.get('reference', '')}, over "
+                  f"{e.duration:g} s; rho = {e.rho_track:g} at every t; T = {e.T}, h = {e.h} s.")
+        if res is None:
+            doc.p("**Not run.**")
+            continue
+        if res["shared"]:
+            doc.p("; ".join(f"The {p.upper()} run is the one of experiment {n} (the same planning problem)."
+                            for p, n in res["shared"].items()))
+        if res["errors"]:
+            doc.p("**Errors:** " + "; ".join(res["errors"]))
+        for planner, m in res["runs"].items():
+            fa = _g(m, "executed", "first_attempt")
+            if fa:
+                doc.p(f"**{planner.upper()}: the controller aborted the first execution** ({fa['error_code']}: "
+                      f"{fa['error_string']}, stopped at t = {fmt(fa['stopped_at_s'], 's')}); the numbers below are "
+                      "of a re-run with the path tolerance removed (the goal tolerance still applies).")
+        if res["runs"]:
+            h, r = metric_rows(res)
+            doc.table(h, r)
+        for img in res["images"]:
+            doc.image(img, f"{e.snapshot_figure} (RViz, offscreen): the robot at several timesteps of the "
+                      f"{e.snapshot_planner.upper()} run, planned and executed EE paths as markers")
+        if res["plots"]:
+            doc.images(res["plots"])
+    # ------------------------------------------------------------------ unicycle
+    doc.h(2, "Unicycle (Sec. 5.2, Figs. 35-47) and agsim_aico's own figures")
+    u = demo.unicycle
+    if u is None:
+        doc.p("Not run (--quick, --only or --no-unicycle).")
+    elif not u["ok"]:
+        doc.p(f"**Not available:** {u['detail'][-600:]}")
+    else:
+        doc.p(f"`rosrun agsim_aico experiments --out {os.path.relpath(u['dir'], out)}` ran in "
+              f"{u['wall_time_s']:.1f} s; its results and figures follow (plans only: the unicycle has no "
+              "simulator).")
+        md = sorted(glob.glob(os.path.join(u["dir"], "**", "*.md"), recursive=True))
+        for path in md[:1]:
+            with open(path, encoding="utf-8") as f:
+                doc.code(f.read()[:6000])
+        pngs = sorted(glob.glob(os.path.join(u["dir"], "**", "*.png"), recursive=True))
+        doc.images([(p, os.path.relpath(p, u["dir"])) for p in pngs])
+    # ------------------------------------------------------------------ files
+    bags = sorted(glob.glob(os.path.join(out, "bags", "*.bag")))
+    doc.h(2, "Recordings and files")
+    doc.p("One bag per executed run (topics /joint_states, /tf, /tf_static, the action's goal/result, "
+          "/arm_gantry_controller/state, /sim/contacts). Replay one with RViz: `roscore`, "
+          "`rosparam set use_sim_time true`, `rosbag play --clock out/bags/<run>.bag`, "
+          "`rviz -d src/agsim_bringup/rviz/demo.rviz`.")
+    doc.bullets([f"`{os.path.relpath(b, out)}` ({os.path.getsize(b) / 1e6:.1f} MB)" for b in bags]
+                + ["`results.json`: every number of this report", "`logs/`: each node's output"])
+    results = {"total_run_time_s": total, "quick": bool(demo.a.quick), "fatal": fatal,
+               "components": {k: {"ok": ok, "detail": d} for k, (ok, d) in demo.components.items()},
+               "checks": checks, "headline": rows,
+               "experiments": {str(n): {k: v for k, v in e.items()} for n, e in exps.items()},
+               "unicycle": None if u is None else {k: v for k, v in u.items() if k != "detail"}}
+    paths = {"md": os.path.join(out, "report.md"), "html": os.path.join(out, "report.html"),
+             "json": os.path.join(out, "results.json")}
+    dump_json(results, paths["json"])
+    doc.write(paths["md"], paths["html"])
+    return paths
+
+
+def e_start():
+    from agsim_bringup.experiments import START
+    return START
+
+
+def load_results(out):
+    with open(os.path.join(out, "results.json"), encoding="utf-8") as f:
+        return json.load(f)

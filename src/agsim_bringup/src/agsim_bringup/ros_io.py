@@ -1,0 +1,328 @@
+"""ROS side of the demo: finding services by type, the simulator client, rosbag recording, markers.
+
+Everything waits on wall-clock time (the simulator may run faster or slower than real time), so a
+missing or dead node ends one step with an error, never a hang.
+"""
+import os
+import signal
+import subprocess
+import time
+
+import numpy as np
+
+SIM_ACTION = "/arm_gantry_controller/follow_joint_trajectory"
+SIM_RESET = "/sim/reset"
+RECORD_TOPICS = [
+    "/joint_states", "/tf", "/tf_static",
+    SIM_ACTION + "/goal", SIM_ACTION + "/result", SIM_ACTION + "/feedback",
+    "/arm_gantry_controller/command", "/arm_gantry_controller/state", "/sim/contacts",
+]
+
+
+def _service_names():
+    import rosservice
+    try:
+        return rosservice.get_service_list()
+    except rosservice.ROSServiceIOException:
+        return []
+
+
+_TYPE_CACHE = {}
+
+
+def service_type(name):
+    """The service's type (e.g. 'agsim_sim/ResetJoints'), or None if it does not answer."""
+    import rosservice
+    if name in _TYPE_CACHE:
+        return _TYPE_CACHE[name]
+    try:
+        t = rosservice.get_service_type(name)
+    except Exception:   # noqa: BLE001 - a node that died between list and probe
+        return None
+    if t:
+        _TYPE_CACHE[name] = t
+    return t
+
+
+def find_services(type_prefix):
+    """{service name: type} of every service whose type starts with ``type_prefix`` (e.g. 'agsim_planning/')."""
+    found = {}
+    for s in _service_names():
+        if s.endswith("/get_loggers") or s.endswith("/set_logger_level"):
+            continue
+        t = service_type(s)
+        if t and t.startswith(type_prefix):
+            found[s] = t
+    return found
+
+
+def wait_for_services(type_names, timeout, alive=None, poll=0.5):
+    """Wait until a service of every type in ``type_names`` exists; returns {type: name} of those found.
+
+    ``alive()`` returning False (the node's process has exited) ends the wait early.
+    """
+    deadline = time.time() + timeout
+    prefixes = sorted({t.split("/")[0] + "/" for t in type_names})
+    found = {}
+    while True:
+        for p in prefixes:
+            for name, t in find_services(p).items():
+                if t in type_names and t not in found:
+                    found[t] = name
+        if all(t in found for t in type_names) or time.time() > deadline:
+            return found
+        if alive is not None and not alive():
+            return found
+        time.sleep(poll)
+
+
+def service_proxy(name, type_name):
+    import importlib
+
+    import rospy
+    pkg, srv = type_name.split("/")
+    mod = importlib.import_module(f"{pkg}.srv")
+    return rospy.ServiceProxy(name, getattr(mod, srv)), getattr(mod, srv + "Request")
+
+
+def joint_state_msg(names, q):
+    from sensor_msgs.msg import JointState
+    return JointState(name=list(names), position=[float(v) for v in q])
+
+
+def trajectory_msg(names, t, q, qd=None, qdd=None):
+    """trajectory_msgs/JointTrajectory with stamp 0 (start now)."""
+    import rospy
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+    msg = JointTrajectory()
+    msg.joint_names = list(names)
+    for k in range(len(t)):
+        p = JointTrajectoryPoint()
+        p.positions = [float(v) for v in q[k]]
+        if qd is not None:
+            p.velocities = [float(v) for v in qd[k]]
+        if qdd is not None:
+            p.accelerations = [float(v) for v in qdd[k]]
+        p.time_from_start = rospy.Duration.from_sec(float(t[k]))
+        msg.points.append(p)
+    return msg
+
+
+def trajectory_arrays(msg):
+    """(names, t (N,), q (N, n), qd or None, qdd or None) of a JointTrajectory message."""
+    names = list(msg.joint_names)
+    t = np.array([p.time_from_start.to_sec() for p in msg.points])
+    q = np.array([list(p.positions) for p in msg.points])
+    n = len(names)
+    qd = np.array([list(p.velocities) for p in msg.points]) if msg.points and all(
+        len(p.velocities) == n for p in msg.points) else None
+    qdd = np.array([list(p.accelerations) for p in msg.points]) if msg.points and all(
+        len(p.accelerations) == n for p in msg.points) else None
+    return names, t, q, qd, qdd
+
+
+class SimClient:
+    """The simulator node's reset service and FollowJointTrajectory action."""
+
+    def __init__(self, action=SIM_ACTION, reset=SIM_RESET):
+        import actionlib
+        from agsim_sim.msg import FollowJointTrajectoryAction
+        from agsim_sim.srv import ResetJoints
+        import rospy
+        self.reset_srv = rospy.ServiceProxy(reset, ResetJoints)
+        self.client = actionlib.SimpleActionClient(action, FollowJointTrajectoryAction)
+        self.action = action
+
+    def wait(self, timeout, alive=None):
+        """True when the action server and the reset service are up (wall-clock timeout)."""
+        import rospy
+        deadline = time.time() + timeout
+        while time.time() < deadline and (alive is None or alive()):
+            try:
+                self.reset_srv.wait_for_service(timeout=0.5)
+                if self.client.wait_for_server(rospy.Duration(0.5)):
+                    return True
+            except rospy.ROSException:
+                pass
+            except rospy.ROSInterruptException:
+                return False
+            time.sleep(0.2)
+        return False
+
+    def pause(self, on=True):
+        """Pause (or unpause) the simulation; False when the node has no such service."""
+        import rospy
+        from std_srvs.srv import Empty
+        try:
+            rospy.ServiceProxy("/sim/pause" if on else "/sim/unpause", Empty)()
+            return True
+        except (rospy.ServiceException, rospy.ROSException):
+            return False
+
+    def step(self, steps):
+        """Advance the paused simulation (new stamps for tf); False when not possible."""
+        import rospy
+        from agsim_sim.srv import StepSimulation
+        try:
+            return bool(rospy.ServiceProxy("/sim/step", StepSimulation)(steps=int(steps)).success)
+        except (rospy.ServiceException, rospy.ROSException):
+            return False
+
+    def reset(self, names, q):
+        r = self.reset_srv(name=list(names), position=[float(v) for v in q])
+        if not r.success:
+            raise RuntimeError(f"/sim/reset refused: {r.message}")
+        return r.message
+
+    def execute(self, names, t, q, qd=None, qdd=None, timeout=120.0, goal_time_tolerance=None, on_active=None,
+                no_path_tolerance=False):
+        """Send the trajectory and wait (wall clock) for the result; returns (state, result or None, wall s).
+
+        ``on_active()`` is called once the goal is accepted (the demo unpauses the simulator there).
+        """
+        import rospy
+        from actionlib_msgs.msg import GoalStatus
+        from agsim_sim.msg import FollowJointTrajectoryGoal
+        goal = FollowJointTrajectoryGoal()
+        goal.trajectory = trajectory_msg(names, t, q, qd, qdd)
+        if goal_time_tolerance is not None:
+            goal.goal_time_tolerance = rospy.Duration.from_sec(goal_time_tolerance)
+        if no_path_tolerance:   # JointTolerance < 0 removes the controller's path tolerance of that joint
+            from agsim_sim.msg import JointTolerance
+            goal.path_tolerance = [JointTolerance(name=n, position=-1.0, velocity=-1.0, acceleration=0.0)
+                                   for n in names]
+        t0 = time.time()
+        self.client.send_goal(goal)
+        done = (GoalStatus.SUCCEEDED, GoalStatus.ABORTED, GoalStatus.REJECTED, GoalStatus.PREEMPTED,
+                GoalStatus.RECALLED, GoalStatus.LOST)
+        called = on_active is None
+        while time.time() - t0 < timeout:
+            st = self.client.get_state()
+            if not called and (st != GoalStatus.PENDING or time.time() - t0 > 5.0):
+                on_active()
+                called = True
+            if st in done and st != GoalStatus.LOST:
+                return st, self.client.get_result(), time.time() - t0
+            time.sleep(0.05)
+        self.client.cancel_goal()
+        return None, None, time.time() - t0
+
+
+def subscribed(node, topic):
+    """True when ``node`` subscribes ``topic`` according to the master."""
+    import rosgraph
+    try:
+        _, subs, _ = rosgraph.Master("/agsim_demo_probe").getSystemState()
+    except Exception:   # noqa: BLE001
+        return False
+    for t, nodes in subs:
+        if t == topic and node in nodes:
+            return True
+    return False
+
+
+class Recorder:
+    """`rosrun rosbag record` of the demo topics into one bag; stop() closes it cleanly."""
+
+    def __init__(self, group, path, topics=RECORD_TOPICS, name="rosbag_record", timeout=15.0):
+        self.path = path
+        self.group = group
+        self.node = "/" + name
+        if os.path.exists(path):
+            os.remove(path)
+        self.proc = group.start(["rosrun", "rosbag", "record", "-O", path, "--lz4", "__name:=" + name] + list(topics),
+                                name=name)
+        deadline = time.time() + timeout
+        while not subscribed(self.node, "/joint_states"):
+            if self.proc.poll() is not None:
+                raise RuntimeError(f"rosbag record exited with code {self.proc.returncode}")
+            if time.time() > deadline:
+                self.stop()
+                raise RuntimeError("rosbag record did not subscribe to /joint_states in time")
+            time.sleep(0.1)
+
+    def stop(self, timeout=15.0):
+        if self.proc.poll() is None:
+            try:
+                os.killpg(self.proc.pid, signal.SIGINT)
+            except ProcessLookupError:
+                pass
+            try:
+                self.proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+                self.proc.wait()
+        if self.proc in self.group.children:
+            self.group.children.remove(self.proc)
+        if not os.path.exists(self.path) and os.path.exists(self.path + ".active"):
+            os.replace(self.path + ".active", self.path)
+        return self.path
+
+
+# ------------------------------------------------------------------------------------------ markers
+COLORS = {
+    "aico": (0.10, 0.85, 0.20, 1.0),      # planned AICO: green
+    "rrt": (0.15, 0.55, 1.00, 1.0),       # planned RRT: blue
+    "rrt_raw": (0.10, 0.95, 0.95, 1.0),   # planned RRT, not simplified: cyan
+    "executed": (1.00, 0.55, 0.00, 1.0),  # executed: orange
+    "reference": (0.95, 0.10, 0.10, 1.0),  # goal / reference: red
+    "ee": (1.00, 1.00, 0.10, 1.0),        # current end effector: yellow
+    "compare": (0.75, 0.30, 0.95, 1.0),   # a second executed path: purple
+}
+
+
+def _point(p):
+    from geometry_msgs.msg import Point
+    return Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))
+
+
+def _marker(ns, mid, mtype, color, scale, frame="world"):
+    from visualization_msgs.msg import Marker
+    m = Marker()
+    m.header.frame_id = frame
+    m.ns, m.id, m.type, m.action = ns, mid, mtype, Marker.ADD
+    m.pose.orientation.w = 1.0
+    m.scale.x = m.scale.y = m.scale.z = scale
+    m.color.r, m.color.g, m.color.b, m.color.a = color
+    return m
+
+
+def path_marker(ns, mid, points, color, width=0.012):
+    from visualization_msgs.msg import Marker
+    m = _marker(ns, mid, Marker.LINE_STRIP, color, width)
+    m.points = [_point(p) for p in points]
+    return m
+
+
+def dotted_marker(ns, mid, points, color, size=0.02):
+    from visualization_msgs.msg import Marker
+    m = _marker(ns, mid, Marker.SPHERE_LIST, color, size)
+    m.points = [_point(p) for p in points]
+    return m
+
+
+def sphere_marker(ns, mid, p, color, size=0.05):
+    from visualization_msgs.msg import Marker
+    m = _marker(ns, mid, Marker.SPHERE, color, size)
+    m.pose.position = _point(p)
+    return m
+
+
+def delete_all():
+    from visualization_msgs.msg import Marker
+    m = Marker()
+    m.action = Marker.DELETEALL
+    return m
+
+
+class MarkerPublisher:
+    """Latched MarkerArray on /agsim/markers; show(list of markers) replaces what is drawn."""
+
+    def __init__(self, topic="/agsim/markers"):
+        import rospy
+        from visualization_msgs.msg import MarkerArray
+        self.MarkerArray = MarkerArray
+        self.pub = rospy.Publisher(topic, MarkerArray, queue_size=2, latch=True)
+
+    def show(self, markers):
+        self.pub.publish(self.MarkerArray(markers=[delete_all()] + list(markers)))

@@ -1,0 +1,100 @@
+"""RViz snapshots of a run: the robot at several timesteps with planned/executed paths as markers.
+
+One RViz (under Xvfb) stays up for the whole demo; for each frame the robot is put in the frame's
+configuration (``set_configuration``: a reset of the paused simulator, or published joint states),
+the markers are replaced, and the screen is captured. The frames are put side by side with ImageMagick
+(``montage``), each labelled with its time, into the experiment's figure.
+"""
+import os
+import shutil
+import subprocess
+import time
+
+import numpy as np
+
+from agsim_bringup import ros_io
+
+LEGEND = {"aico": "green: AICO plan", "rrt": "blue: RRT plan", "rrt_raw": "cyan: RRT not simplified",
+          "executed": "orange: executed (sim)",
+          "reference": "red: goal / reference", "compare": "purple: other planner executed", "ee": "yellow: EE now"}
+
+
+def frame_indices(t, count):
+    """Indices of ``count`` samples evenly spread over the times t (first and last included)."""
+    t = np.asarray(t, float)
+    if len(t) == 0:
+        return []
+    targets = np.linspace(t[0], t[-1], count)
+    return sorted({int(np.argmin(np.abs(t - x))) for x in targets})
+
+
+def path_markers(paths, reference=None, goal=None, ee=None):
+    """Markers for {name: (color key, points)} paths, a reference polyline, a goal point and the EE now."""
+    ms = []
+    for i, (name, (ckey, pts)) in enumerate(paths.items()):
+        if pts is not None and len(pts) > 1:
+            ms.append(ros_io.path_marker(name, i, pts, ros_io.COLORS[ckey], 0.012 if ckey == "executed" else 0.022))
+    if reference is not None:
+        ms.append(ros_io.dotted_marker("reference", 100, reference[::2], ros_io.COLORS["reference"], 0.025))
+    if goal is not None:
+        ms.append(ros_io.sphere_marker("goal", 101, goal, ros_io.COLORS["reference"], 0.07))
+    if ee is not None:
+        ms.append(ros_io.sphere_marker("ee", 102, ee, ros_io.COLORS["ee"], 0.05))
+    return ms
+
+
+CROP = (1240, 860, 20, 66)   # RViz's 3-D view inside its window (no menu, tool or status bar)
+
+
+def capture_frames(rviz, markers_pub, set_configuration, frames, out_dir, prefix, settle=1.0, timeout=20.0):
+    """frames: list of (label, q, markers). Returns the PNG paths captured."""
+    os.makedirs(out_dir, exist_ok=True)
+    pngs = []
+    for k, (label, q, markers) in enumerate(frames):
+        set_configuration(q)
+        markers_pub.show(markers)
+        time.sleep(0.3)   # let the markers and tf reach RViz before the frames are compared
+        png = os.path.join(out_dir, f"{prefix}_{k}.png")
+        capture(rviz, png, settle=settle, timeout=timeout, crop=CROP)
+        pngs.append((label, png))
+    return pngs
+
+
+def capture(rviz, out_png, settle=0.8, timeout=20.0, crop=CROP, interval=0.3):
+    """Like agsim_description's RViz.capture, polling faster: the view once two grabs in a row are alike."""
+    from agsim_description.offscreen import _image_array
+    tmp = out_png + ".grab.png"
+    prev, steady, t0 = None, 0, time.time()
+    while True:
+        if rviz.proc.poll() is not None:
+            raise RuntimeError(f"rviz exited with code {rviz.proc.returncode}")
+        rviz.xvfb.grab(tmp, crop)
+        img = _image_array(tmp)
+        drawn = img.std() > 8.0
+        alike = prev is not None and np.abs(img - prev).mean() < 0.3
+        steady = steady + 1 if (drawn and alike) else 0
+        if (steady >= 2 and time.time() - t0 > settle) or time.time() - t0 > timeout:
+            break
+        prev = img
+        time.sleep(interval)
+    os.replace(tmp, out_png)
+    return out_png
+
+
+def montage(pngs, out_png, title, legend, tile=None, width=640):
+    """Labelled frames side by side (ImageMagick montage), a title and legend on top."""
+    if shutil.which("montage") is None or not pngs:
+        return None
+    n = len(pngs)
+    tile = tile or (f"{n}x1" if n <= 3 else f"{(n + 1) // 2}x2")
+    args = ["montage"]
+    for label, png in pngs:
+        args += ["-label", label, png]
+    args += ["-tile", tile, "-geometry", f"{width}x{int(width * 0.75)}+4+4", "-pointsize", "22",
+             "-background", "white", "-title", title, "-font", "DejaVu-Sans", out_png + ".tmp.png"]
+    subprocess.run(args, check=True, capture_output=True)
+    subprocess.run(["convert", out_png + ".tmp.png", "-gravity", "South", "-background", "white", "-splice",
+                    "0x34", "-pointsize", "20", "-font", "DejaVu-Sans", "-annotate", "+0+6", legend, out_png],
+                   check=True, capture_output=True)
+    os.remove(out_png + ".tmp.png")
+    return out_png

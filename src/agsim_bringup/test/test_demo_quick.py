@@ -1,0 +1,77 @@
+#!/usr/bin/env python3
+"""rostest: `demo --quick` runs experiment 3 (AICO and RRT executed in the simulator) and its report holds.
+
+Thresholds (issue 7): final end-effector error under 5 mm in simulation; AICO's end-effector path no
+longer than RRT's. Also: both runs were executed by the simulator node's action and recorded in a bag,
+report.md/report.html/results.json exist, the RViz figure was captured.
+"""
+import os
+import shutil
+import subprocess
+import tempfile
+import unittest
+
+import rostest
+
+from agsim_bringup.report_build import load_results
+
+FINAL_ERROR = 0.005
+
+
+class DemoQuickTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.out = tempfile.mkdtemp(prefix="agsim_demo_quick_")
+        cls.proc = subprocess.run(["rosrun", "agsim_bringup", "demo", "--quick", "--out", cls.out],
+                                  capture_output=True, text=True, timeout=270)
+        cls.log = cls.proc.stdout[-6000:] + cls.proc.stderr[-4000:]
+        cls.results = load_results(cls.out) if os.path.exists(os.path.join(cls.out, "results.json")) else None
+
+    @classmethod
+    def tearDownClass(cls):
+        shutil.rmtree(cls.out, ignore_errors=True)
+
+    def run_of(self, planner):
+        self.assertIsNotNone(self.results, "no results.json:\n" + self.log)
+        runs = self.results["experiments"]["3"]["runs"]
+        self.assertIn(planner, runs, f"no {planner} run:\n" + self.log)
+        return runs[planner]
+
+    def test_demo_succeeds_and_writes_report(self):
+        self.assertEqual(self.proc.returncode, 0, self.log)
+        for f in ("report.md", "report.html", "results.json"):
+            self.assertTrue(os.path.getsize(os.path.join(self.out, f)) > 0, f)
+        self.assertIn("total run time", self.proc.stdout)
+
+    def test_runs_executed_by_the_simulator_and_recorded(self):
+        for planner in ("aico", "rrt"):
+            ex = self.run_of(planner).get("executed")
+            self.assertIsNotNone(ex, f"{planner} not executed:\n" + self.log)
+            self.assertTrue(ex["success"], f"{planner}: {ex.get('error_string')}")
+            self.assertIn("sim_node", ex["source"])
+            self.assertTrue(os.path.exists(ex["bag"]), ex["bag"])
+            self.assertGreater(ex["bag_counts"].get("/joint_states", 0), 50)
+            self.assertGreater(ex["bag_counts"].get("/tf", 0), 50)
+
+    def test_final_error_under_5_mm_in_simulation(self):
+        for planner in ("aico", "rrt"):
+            err = self.run_of(planner)["executed"]["final_error_m"]
+            self.assertLess(err, FINAL_ERROR, f"{planner} executed final EE error {err * 1e3:.2f} mm")
+
+    def test_aico_path_no_longer_than_rrt(self):
+        la = self.run_of("aico")["planned"]["ee_path_length_m"]
+        lr = self.run_of("rrt")["planned"]["ee_path_length_m"]
+        self.assertLessEqual(la, lr + 1e-9, f"AICO {la:.4f} m vs RRT {lr:.4f} m")
+        checks = self.results["checks"]
+        self.assertAlmostEqual(checks["exp3_aico_path_m"], la)
+        with open(os.path.join(self.out, "report.md"), encoding="utf-8") as f:
+            md = f.read()
+        self.assertIn(f"AICO {la:.3g} m vs RRT {lr:.3g} m", md)
+
+    def test_rviz_figure_captured(self):
+        imgs = self.results["experiments"]["3"]["images"]
+        self.assertTrue(imgs and os.path.getsize(imgs[0]) > 10000, self.log)
+
+
+if __name__ == "__main__":
+    rostest.rosrun("agsim_bringup", "demo_quick", DemoQuickTest)

@@ -1,0 +1,94 @@
+cmake_minimum_required(VERSION 3.10)
+project(agsim_planning)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+add_compile_options(-Wall -Wextra)
+
+find_package(catkin REQUIRED COMPONENTS
+  actionlib
+  agsim_description
+  agsim_sim
+  geometry_msgs
+  kdl_parser
+  message_generation
+  roscpp
+  roslib
+  sensor_msgs
+  std_msgs
+  std_srvs
+  trajectory_msgs
+  urdf
+  visualization_msgs
+)
+find_package(Eigen3 REQUIRED)
+find_package(orocos_kdl REQUIRED)
+find_package(ompl REQUIRED)
+find_package(yaml-cpp REQUIRED)
+# Debian's BulletConfig.cmake has relative paths: find the single-precision libraries directly
+find_path(BULLET_INCLUDE_DIR btBulletCollisionCommon.h PATH_SUFFIXES bullet REQUIRED)
+find_library(BULLET_COLLISION_LIBRARY BulletCollision REQUIRED)
+find_library(BULLET_MATH_LIBRARY LinearMath REQUIRED)
+
+add_message_files(FILES Obstacle.msg)
+add_service_files(FILES
+  CheckTrajectory.srv
+  PlanCartesianPath.srv
+  PlanToJointGoal.srv
+  PlanToPosition.srv
+  SetObstacles.srv
+)
+generate_messages(DEPENDENCIES geometry_msgs sensor_msgs std_msgs trajectory_msgs)
+
+catkin_package(
+  INCLUDE_DIRS include
+  LIBRARIES ${PROJECT_NAME}_core
+  CATKIN_DEPENDS actionlib agsim_sim geometry_msgs message_runtime roscpp sensor_msgs std_msgs std_srvs
+    trajectory_msgs visualization_msgs
+  DEPENDS EIGEN3 OMPL orocos_kdl
+)
+
+include_directories(include ${catkin_INCLUDE_DIRS})
+include_directories(SYSTEM ${EIGEN3_INCLUDE_DIRS} ${OMPL_INCLUDE_DIRS} ${orocos_kdl_INCLUDE_DIRS}
+  ${BULLET_INCLUDE_DIR} ${YAML_CPP_INCLUDE_DIR})
+
+# ROS-free core: model, collision checking, planning, IK, Cartesian paths, time parameterisation
+add_library(${PROJECT_NAME}_core
+  src/collision_checker.cpp
+  src/planner.cpp
+  src/robot_model.cpp
+  src/time_parameterization.cpp
+)
+# KDL before OMPL: both export weak Eigen::JacobiSVD symbols, and KDL's LMA solver asserts when the
+# dynamic linker binds it to OMPL's copies (libraries are searched in load order)
+target_link_libraries(${PROJECT_NAME}_core ${orocos_kdl_LIBRARIES} ${OMPL_LIBRARIES} ${catkin_LIBRARIES}
+  ${BULLET_COLLISION_LIBRARY} ${BULLET_MATH_LIBRARY} yaml-cpp)
+
+# thin roscpp node
+add_executable(${PROJECT_NAME}_node src/planner_node.cpp)
+set_target_properties(${PROJECT_NAME}_node PROPERTIES OUTPUT_NAME planner_node)
+add_dependencies(${PROJECT_NAME}_node ${PROJECT_NAME}_generate_messages_cpp ${catkin_EXPORTED_TARGETS})
+target_link_libraries(${PROJECT_NAME}_node ${orocos_kdl_LIBRARIES} ${PROJECT_NAME}_core ${catkin_LIBRARIES})
+
+# benchmark (make bench -> rosrun agsim_planning bench)
+add_executable(${PROJECT_NAME}_bench src/bench.cpp)
+set_target_properties(${PROJECT_NAME}_bench PROPERTIES OUTPUT_NAME bench)
+target_link_libraries(${PROJECT_NAME}_bench ${orocos_kdl_LIBRARIES} ${PROJECT_NAME}_core ${catkin_LIBRARIES})
+
+install(TARGETS ${PROJECT_NAME}_bench ${PROJECT_NAME}_core ${PROJECT_NAME}_node
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
+)
+install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+install(DIRECTORY launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+if(CATKIN_ENABLE_TESTING)
+  find_package(rostest REQUIRED)
+  catkin_add_gtest(${PROJECT_NAME}_test_core test/test_core.cpp)
+  target_compile_definitions(${PROJECT_NAME}_test_core PRIVATE
+    AGSIM_DESCRIPTION_DIR="${agsim_description_SOURCE_PREFIX}")
+  target_link_libraries(${PROJECT_NAME}_test_core ${orocos_kdl_LIBRARIES} ${PROJECT_NAME}_core)
+  catkin_install_python(PROGRAMS test/test_planning_node.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+  add_rostest(test/planning.test)
+endif()

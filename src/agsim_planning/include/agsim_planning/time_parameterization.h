@@ -1,0 +1,42 @@
+// Time parameterisation of a joint-space polyline under per-joint velocity and acceleration limits:
+// densify, time-optimal trapezoidal profile of the path speed (forward/backward passes under the
+// segments' velocity/acceleration limits and a corner-speed limit), lowering the speed at any node
+// whose finite-difference joint acceleration (tangential plus the corner's normal part) is over a
+// limit and passing again, and finally stretching segments if any node is still over. Zero velocity
+// at both ends; strictly increasing times.
+#ifndef AGSIM_PLANNING_TIME_PARAMETERIZATION_H
+#define AGSIM_PLANNING_TIME_PARAMETERIZATION_H
+
+#include "agsim_planning/robot_model.h"
+
+#include <string>
+#include <vector>
+
+namespace agsim_planning
+{
+struct Trajectory
+{
+  std::vector<double> time;  // s from start, strictly increasing
+  std::vector<Config> position, velocity, acceleration;
+  std::size_t size() const { return time.size(); }
+  double duration() const { return time.empty() ? 0.0 : time.back(); }
+};
+
+struct TimingOptions
+{
+  double velocity_scaling = 1.0;      // (0, 1]
+  double acceleration_scaling = 1.0;  // (0, 1]
+  double max_step = 0.05;             // densify: largest per-joint change between points (m or rad)
+};
+
+/// Throws std::invalid_argument for bad scaling factors or limits.
+Trajectory timeParameterize(const std::vector<Config>& path, const std::vector<JointLimits>& limits,
+                            const TimingOptions& options);
+
+/// Largest ratio of |segment velocity| to its limit and of |finite-difference acceleration| to its
+/// limit over the trajectory (<= 1 means within the scaled limits).
+void limitRatios(const Trajectory& traj, const std::vector<JointLimits>& limits, const TimingOptions& options,
+                 double* velocity_ratio, double* acceleration_ratio);
+
+}  // namespace agsim_planning
+#endif

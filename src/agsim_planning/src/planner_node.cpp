@@ -1,0 +1,464 @@
+// agsim_planner: thin roscpp node around the ROS-free planning core (replaces MoveIt's move_group for
+// the thesis' RRT comparisons). Services in the node's private namespace:
+//   ~plan_to_joint_goal, ~plan_to_position, ~plan_cartesian_path, ~set_obstacles, ~clear_obstacles,
+//   ~check_trajectory.  Publishes ~ee_path (visualization_msgs/Marker, LINE_STRIP, frame world).
+#include "agsim_planning/planner.h"
+
+#include <agsim_planning/CheckTrajectory.h>
+#include <agsim_planning/PlanCartesianPath.h>
+#include <agsim_planning/PlanToJointGoal.h>
+#include <agsim_planning/PlanToPosition.h>
+#include <agsim_planning/SetObstacles.h>
+#include <agsim_sim/FollowJointTrajectoryAction.h>
+
+#include <actionlib/client/simple_action_client.h>
+#include <ros/callback_queue.h>
+#include <ros/package.h>
+#include <ros/ros.h>
+#include <sensor_msgs/JointState.h>
+#include <std_srvs/Trigger.h>
+#include <visualization_msgs/Marker.h>
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <mutex>
+
+namespace ap = agsim_planning;
+
+class PlannerNode
+{
+public:
+  explicit PlannerNode(ros::NodeHandle& pnh) : pnh_(pnh)
+  {
+    std::string desc = ros::package::getPath("agsim_description");
+    std::string urdf_xml, urdf_file, limits_file, collision_file, tip;
+    pnh_.param<std::string>("urdf_file", urdf_file, "");
+    pnh_.param<std::string>("joint_limits_file", limits_file, desc + "/config/joint_limits.yaml");
+    pnh_.param<std::string>("collision_file", collision_file, desc + "/config/collision.yaml");
+    pnh_.param<std::string>("tip_link", tip, "xystagelink_t");
+    pnh_.param("default_planning_time", default_time_, 5.0);
+    pnh_.param("plan_resolution", plan_resolution_, 0.05);
+    pnh_.param<std::string>("action_ns", action_ns_, "/arm_gantry_controller/follow_joint_trajectory");
+    pnh_.param("execution_margin", execution_margin_, 10.0);
+    pnh_.param("joint_states_wait", js_wait_, 1.0);
+    // used when a request leaves a scaling factor at 0 (MoveIt's default_*_scaling_factor)
+    pnh_.param("default_velocity_scaling_factor", default_vscale_, 1.0);
+    pnh_.param("default_acceleration_scaling_factor", default_ascale_, 1.0);
+    std::vector<std::string> joints;
+    ros::param::get("robot/joints", joints);  // optional: agsim_description's robot.yaml loaded as /robot
+    if (urdf_file.empty() && !ros::param::get("robot_description", urdf_xml))
+      urdf_file = desc + "/urdf/arm_gantry.urdf";
+    if (!urdf_file.empty())
+      model_ = ap::RobotModel::fromUrdfFile(urdf_file, "world", tip, joints);
+    else
+      model_ = ap::RobotModel::fromUrdfString(urdf_xml, "world", tip, joints);
+    model_->loadJointLimitsYaml(limits_file);
+    checker_ = std::make_shared<ap::CollisionChecker>(model_);
+    checker_->loadCollisionYaml(collision_file);
+    double padding;
+    if (pnh_.getParam("padding", padding))
+      checker_->setPadding(padding);
+    planner_ = std::make_shared<ap::Planner>(model_, checker_);
+    planner_->setPlanResolution(plan_resolution_);
+
+    marker_pub_ = pnh_.advertise<visualization_msgs::Marker>("ee_path", 1, true);
+    // /joint_states on its own queue and thread so it stays fresh while a service call runs
+    ros::NodeHandle nh;
+    ros::SubscribeOptions so = ros::SubscribeOptions::create<sensor_msgs::JointState>(
+        "/joint_states", 10, [this](const sensor_msgs::JointState::ConstPtr& m) { onJointState(m); }, ros::VoidPtr(),
+        &js_queue_);
+    js_sub_ = nh.subscribe(so);
+    js_spinner_.reset(new ros::AsyncSpinner(1, &js_queue_));
+    js_spinner_->start();
+
+    srv_.push_back(pnh_.advertiseService("plan_to_joint_goal", &PlannerNode::planJoint, this));
+    srv_.push_back(pnh_.advertiseService("plan_to_position", &PlannerNode::planPosition, this));
+    srv_.push_back(pnh_.advertiseService("plan_cartesian_path", &PlannerNode::planCartesian, this));
+    srv_.push_back(pnh_.advertiseService("set_obstacles", &PlannerNode::setObstacles, this));
+    srv_.push_back(pnh_.advertiseService("clear_obstacles", &PlannerNode::clearObstacles, this));
+    srv_.push_back(pnh_.advertiseService("check_trajectory", &PlannerNode::checkTrajectory, this));
+    ROS_INFO("agsim planner ready: %zu joints, %zu checked link pairs, dense re-check %.3f m",
+             model_->dof(), checker_->checkedPairCount(), planner_->denseResolution());
+  }
+
+private:
+  template <class Req>
+  bool commonOptions(const Req& req, ap::PlanOptions& o, ap::Config& start, std::string& error)
+  {
+    o.planner = req.planner.empty() ? "RRTConnect" : req.planner;
+    o.planning_time = req.allowed_planning_time == 0.0 ? default_time_ : req.allowed_planning_time;
+    o.velocity_scaling = req.max_velocity_scaling_factor == 0.0 ? default_vscale_ : req.max_velocity_scaling_factor;
+    o.acceleration_scaling =
+        req.max_acceleration_scaling_factor == 0.0 ? default_ascale_ : req.max_acceleration_scaling_factor;
+    o.simplify = !req.skip_simplification;
+    o.seed = req.seed;
+    return startState(req.start_state, start, error);
+  }
+
+  bool startState(const sensor_msgs::JointState& js, ap::Config& q, std::string& error)
+  {
+    sensor_msgs::JointState s = js;
+    if (s.name.empty())
+    {
+      // wait a little for a first /joint_states (a node started together with the simulator)
+      ros::WallTime t0 = ros::WallTime::now();
+      while (ros::WallTime::now() - t0 < ros::WallDuration(js_wait_))
+      {
+        {
+          std::lock_guard<std::mutex> lock(js_mutex_);
+          if (have_js_)
+            break;
+        }
+        ros::WallDuration(0.01).sleep();
+      }
+      std::lock_guard<std::mutex> lock(js_mutex_);
+      if (!have_js_)
+      {
+        error = "start_state is empty and no /joint_states message has been received (waited " +
+                std::to_string(js_wait_) + " s)";
+        return false;
+      }
+      s = last_js_;
+    }
+    if (s.position.size() != s.name.size())
+    {
+      error = "start_state: " + std::to_string(s.name.size()) + " names but " + std::to_string(s.position.size()) +
+              " positions";
+      return false;
+    }
+    q.assign(model_->dof(), std::nan(""));
+    for (std::size_t i = 0; i < s.name.size(); ++i)
+    {
+      int j = model_->jointIndex(s.name[i]);
+      if (j >= 0)
+        q[j] = s.position[i];
+    }
+    for (std::size_t j = 0; j < q.size(); ++j)
+      if (std::isnan(q[j]) && std::find(s.name.begin(), s.name.end(), model_->jointNames()[j]) == s.name.end())
+      {
+        error = "start_state: joint " + model_->jointNames()[j] + " missing";
+        return false;
+      }
+    // a measured state a hair outside a limit (simulation noise) is clamped
+    for (std::size_t j = 0; j < q.size(); ++j)
+    {
+      const auto& l = model_->limits()[j];
+      if (std::isfinite(q[j]) && q[j] > l.upper && q[j] < l.upper + 1e-4)
+        q[j] = l.upper;
+      if (std::isfinite(q[j]) && q[j] < l.lower && q[j] > l.lower - 1e-4)
+        q[j] = l.lower;
+    }
+    return true;
+  }
+
+  trajectory_msgs::JointTrajectory toMsg(const ap::Trajectory& t)
+  {
+    trajectory_msgs::JointTrajectory m;
+    m.header.frame_id = "world";
+    m.joint_names = model_->jointNames();
+    for (std::size_t i = 0; i < t.size(); ++i)
+    {
+      trajectory_msgs::JointTrajectoryPoint p;
+      p.positions = t.position[i];
+      p.velocities = t.velocity[i];
+      p.accelerations = t.acceleration[i];
+      p.time_from_start = ros::Duration(t.time[i]);
+      m.points.push_back(p);
+    }
+    return m;
+  }
+
+  void publishMarker(const ap::PlanResult& r)
+  {
+    visualization_msgs::Marker mk;
+    mk.header.frame_id = "world";
+    mk.header.stamp = ros::Time::now();
+    mk.ns = "agsim_planning/ee_path";
+    mk.id = 0;
+    mk.type = visualization_msgs::Marker::LINE_STRIP;
+    mk.action = r.ee_path.size() >= 2 ? visualization_msgs::Marker::ADD : visualization_msgs::Marker::DELETE;
+    mk.pose.orientation.w = 1.0;
+    mk.scale.x = 0.01;
+    mk.color.r = 1.0;
+    mk.color.g = 0.5;
+    mk.color.a = 1.0;
+    for (const auto& p : r.ee_path)
+    {
+      geometry_msgs::Point gp;
+      gp.x = p.x();
+      gp.y = p.y();
+      gp.z = p.z();
+      mk.points.push_back(gp);
+    }
+    marker_pub_.publish(mk);
+  }
+
+  // Timeouts run on the wall clock and on ROS time (the simulator publishes /clock with use_sim_time),
+  // so neither a paused simulation nor a slow one blocks the node for ever.
+  void execute(const trajectory_msgs::JointTrajectory& traj, uint8_t& executed, std::string& message)
+  {
+    executed = false;
+    if (!action_)
+      action_.reset(new actionlib::SimpleActionClient<agsim_sim::FollowJointTrajectoryAction>(action_ns_, true));
+    ros::WallTime wall0 = ros::WallTime::now();
+    while (!action_->isServerConnected() && ros::WallTime::now() - wall0 < ros::WallDuration(3.0))
+      ros::WallDuration(0.01).sleep();
+    if (!action_->isServerConnected())
+    {
+      message = "execution: no action server at " + action_ns_ + " (waited 3 s)";
+      return;
+    }
+    agsim_sim::FollowJointTrajectoryGoal goal;
+    goal.trajectory = traj;
+    goal.trajectory.header.stamp = ros::Time(0);  // start now
+    const double duration = traj.points.empty() ? 0.0 : traj.points.back().time_from_start.toSec();
+    const double ros_limit = duration + execution_margin_;
+    const double wall_limit = std::max(60.0, 10.0 * duration + execution_margin_);
+    action_->sendGoal(goal);
+    wall0 = ros::WallTime::now();
+    const ros::Time ros0 = ros::Time::now();
+    while (!action_->getState().isDone())
+    {
+      bool ros_over = !ros0.isZero() && (ros::Time::now() - ros0).toSec() > ros_limit;
+      if (ros_over || (ros::WallTime::now() - wall0).toSec() > wall_limit)
+      {
+        action_->cancelGoal();
+        message = "execution: no result within " + std::to_string(ros_over ? ros_limit : wall_limit) +
+                  (ros_over ? " s of ROS time" : " s of wall time") + " (goal cancelled)";
+        return;
+      }
+      ros::WallDuration(0.005).sleep();
+    }
+    auto res = action_->getResult();
+    executed = action_->getState() == actionlib::SimpleClientGoalState::SUCCEEDED && res && res->error_code == 0;
+    message = "execution: " + action_->getState().toString() +
+              (res ? " (error_code " + std::to_string(res->error_code) + (res->error_string.empty() ? "" : " " + res->error_string) +
+                         ", contacts " + std::to_string(res->contact_count) + ")"
+                   : "");
+  }
+
+  template <class Res>
+  void fill(const ap::PlanResult& r, Res& res, bool exec)
+  {
+    res.success = r.success;
+    res.message = r.message;
+    res.planning_time = r.planning_time;
+    res.joint_path_length = r.joint_path_length;
+    res.ee_path_length = r.ee_path_length;
+    res.goal = r.goal;
+    if (r.success)
+    {
+      res.trajectory = toMsg(r.trajectory);
+      publishMarker(r);
+      if (exec)
+        execute(res.trajectory, res.executed, res.execution_message);
+    }
+    ROS_INFO("%s (%.1f ms)", r.message.c_str(), r.planning_time * 1e3);
+  }
+
+  bool planJoint(ap::PlanToJointGoal::Request& req, ap::PlanToJointGoal::Response& res)
+  {
+    std::lock_guard<std::mutex> lock(plan_mutex_);
+    ap::PlanOptions o;
+    ap::Config start;
+    std::string err;
+    if (!commonOptions(req, o, start, err))
+      return fail(res, err);
+    ap::Config goal;
+    if (req.goal_joint_names.empty())
+      goal = req.goal_positions;
+    else
+    {
+      if (req.goal_joint_names.size() != req.goal_positions.size())
+        return fail(res, "goal_joint_names and goal_positions differ in length");
+      goal.assign(model_->dof(), std::nan(""));
+      for (std::size_t i = 0; i < req.goal_joint_names.size(); ++i)
+      {
+        int j = model_->jointIndex(req.goal_joint_names[i]);
+        if (j < 0)
+          return fail(res, "goal_joint_names: unknown joint '" + req.goal_joint_names[i] + "'");
+        goal[j] = req.goal_positions[i];
+      }
+    }
+    fill(planner_->planToJointGoal(start, goal, o), res, req.execute);
+    return true;
+  }
+
+  bool planPosition(ap::PlanToPosition::Request& req, ap::PlanToPosition::Response& res)
+  {
+    std::lock_guard<std::mutex> lock(plan_mutex_);
+    ap::PlanOptions o;
+    ap::Config start;
+    std::string err;
+    if (!commonOptions(req, o, start, err))
+      return fail(res, err);
+    Eigen::Vector3d p(req.goal_position.x, req.goal_position.y, req.goal_position.z);
+    ap::PlanResult r = planner_->planToPosition(start, p, o);
+    res.goal_position_error = r.goal_position_error;
+    res.ik_attempts = r.ik_attempts;
+    fill(r, res, req.execute);
+    return true;
+  }
+
+  bool planCartesian(ap::PlanCartesianPath::Request& req, ap::PlanCartesianPath::Response& res)
+  {
+    std::lock_guard<std::mutex> lock(plan_mutex_);
+    ap::PlanOptions o;
+    ap::Config start;
+    std::string err;
+    if (!commonOptions(req, o, start, err))
+      return fail(res, err);
+    ap::CartesianOptions co;
+    if (req.eef_step != 0.0)
+      co.eef_step = req.eef_step;
+    co.jump_threshold = req.jump_threshold;
+    std::vector<Eigen::Vector3d> wps;
+    for (const auto& w : req.waypoints)
+      wps.emplace_back(w.x, w.y, w.z);
+    ap::PlanResult r = planner_->planCartesianPath(start, wps, co, o);
+    if (r.success && r.fraction < req.min_fraction)
+    {
+      r.success = false;
+      r.message += "; below min_fraction " + std::to_string(req.min_fraction);
+    }
+    res.fraction = r.fraction;
+    fill(r, res, req.execute);
+    return true;
+  }
+
+  bool setObstacles(ap::SetObstacles::Request& req, ap::SetObstacles::Response& res)
+  {
+    std::lock_guard<std::mutex> lock(plan_mutex_);
+    std::vector<ap::WorldObstacle> obs;
+    for (std::size_t i = 0; i < req.obstacles.size(); ++i)
+    {
+      const auto& m = req.obstacles[i];
+      std::string w = "obstacles[" + std::to_string(i) + "]";
+      ap::WorldObstacle o;
+      o.name = m.name;
+      if (m.type == ap::Obstacle::BOX)
+        o.type = ap::ShapeType::Box;
+      else if (m.type == ap::Obstacle::SPHERE)
+        o.type = ap::ShapeType::Sphere;
+      else
+        return fail(res, w + ".type must be BOX (0) or SPHERE (1)");
+      std::size_t need = o.type == ap::ShapeType::Box ? 3 : 1;
+      if (m.dimensions.size() != need)
+        return fail(res, w + ".dimensions needs " + std::to_string(need) + " values");
+      for (std::size_t k = 0; k < need; ++k)
+        o.dims[k] = m.dimensions[k];
+      o.position = Eigen::Vector3d(m.pose.position.x, m.pose.position.y, m.pose.position.z);
+      const auto& q = m.pose.orientation;
+      if (q.x == 0 && q.y == 0 && q.z == 0 && q.w == 0)
+        o.orientation = Eigen::Quaterniond::Identity();
+      else
+        o.orientation = Eigen::Quaterniond(q.w, q.x, q.y, q.z);
+      obs.push_back(o);
+    }
+    try
+    {
+      checker_->setObstacles(obs);
+    }
+    catch (const std::exception& e)
+    {
+      return fail(res, e.what());
+    }
+    res.success = true;
+    res.message = std::to_string(obs.size()) + " extra obstacles set";
+    return true;
+  }
+
+  bool clearObstacles(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res)
+  {
+    std::lock_guard<std::mutex> lock(plan_mutex_);
+    checker_->clearObstacles();
+    res.success = true;
+    res.message = "extra obstacles cleared";
+    return true;
+  }
+
+  bool checkTrajectory(ap::CheckTrajectory::Request& req, ap::CheckTrajectory::Response& res)
+  {
+    std::lock_guard<std::mutex> lock(plan_mutex_);
+    res.resolution = req.resolution > 0.0 ? req.resolution : planner_->denseResolution();
+    std::vector<ap::Config> path;
+    for (std::size_t i = 0; i < req.trajectory.points.size(); ++i)
+    {
+      sensor_msgs::JointState js;
+      js.name = req.trajectory.joint_names;
+      js.position = req.trajectory.points[i].positions;
+      ap::Config q;
+      std::string err;
+      if (js.name.empty() || !startState(js, q, err))
+      {
+        res.valid = false;
+        res.message = "trajectory.points[" + std::to_string(i) + "]: " + (js.name.empty() ? "no joint_names" : err);
+        return true;
+      }
+      std::string e = model_->checkConfig(q, "trajectory.points[" + std::to_string(i) + "]");
+      if (!e.empty())
+      {
+        res.valid = false;
+        res.message = e;
+        return true;
+      }
+      path.push_back(q);
+    }
+    std::string why;
+    res.valid = planner_->checkPathDense(path, &why, res.resolution);
+    res.message = res.valid ? "collision-free at " + std::to_string(res.resolution) + " m" : why;
+    return true;
+  }
+
+  template <class Res>
+  bool fail(Res& res, const std::string& msg)
+  {
+    res.success = false;
+    res.message = msg;
+    ROS_WARN("%s", msg.c_str());
+    return true;
+  }
+
+  void onJointState(const sensor_msgs::JointState::ConstPtr& msg)
+  {
+    std::lock_guard<std::mutex> lock(js_mutex_);
+    last_js_ = *msg;
+    have_js_ = true;
+  }
+
+  ros::NodeHandle pnh_;
+  std::shared_ptr<ap::RobotModel> model_;
+  std::shared_ptr<ap::CollisionChecker> checker_;
+  std::shared_ptr<ap::Planner> planner_;
+  double default_time_ = 5.0, plan_resolution_ = 0.05, execution_margin_ = 10.0, js_wait_ = 1.0;
+  double default_vscale_ = 1.0, default_ascale_ = 1.0;
+  std::string action_ns_;
+  ros::Publisher marker_pub_;
+  ros::CallbackQueue js_queue_;
+  ros::Subscriber js_sub_;
+  std::unique_ptr<ros::AsyncSpinner> js_spinner_;
+  std::mutex js_mutex_, plan_mutex_;
+  sensor_msgs::JointState last_js_;
+  bool have_js_ = false;
+  std::vector<ros::ServiceServer> srv_;
+  std::unique_ptr<actionlib::SimpleActionClient<agsim_sim::FollowJointTrajectoryAction>> action_;
+};
+
+int main(int argc, char** argv)
+{
+  ros::init(argc, argv, "agsim_planner");
+  ros::NodeHandle pnh("~");
+  std::unique_ptr<PlannerNode> node;
+  try
+  {
+    node.reset(new PlannerNode(pnh));
+  }
+  catch (const std::exception& e)
+  {
+    ROS_FATAL("agsim planner: %s", e.what());
+    return 1;
+  }
+  ros::spin();
+  return 0;
+}

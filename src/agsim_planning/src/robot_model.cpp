@@ -1,0 +1,374 @@
+#include "agsim_planning/robot_model.h"
+
+#include <kdl/tree.hpp>
+#include <kdl_parser/kdl_parser.hpp>
+#include <urdf_model/model.h>
+#include <urdf_parser/urdf_parser.h>
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+
+namespace agsim_planning
+{
+namespace
+{
+KDL::Frame toKdl(const urdf::Pose& p)
+{
+  return KDL::Frame(KDL::Rotation::Quaternion(p.rotation.x, p.rotation.y, p.rotation.z, p.rotation.w),
+                    KDL::Vector(p.position.x, p.position.y, p.position.z));
+}
+
+std::string readFile(const std::string& path, const std::string& what)
+{
+  std::ifstream in(path);
+  if (!in)
+    throw std::runtime_error("cannot read " + what + " file '" + path + "'");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+}  // namespace
+
+double Primitive::boundingRadius() const
+{
+  switch (type)
+  {
+    case ShapeType::Box:
+      return 0.5 * dims.norm();
+    case ShapeType::Cylinder:
+      return std::hypot(dims[0], 0.5 * dims[1]);
+    case ShapeType::Sphere:
+      return dims[0];
+  }
+  return 0.0;
+}
+
+double Primitive::minExtent() const
+{
+  switch (type)
+  {
+    case ShapeType::Box:
+      return dims.minCoeff();
+    case ShapeType::Cylinder:
+      return std::min(2.0 * dims[0], dims[1]);
+    case ShapeType::Sphere:
+      return 2.0 * dims[0];
+  }
+  return 0.0;
+}
+
+std::shared_ptr<RobotModel> RobotModel::fromUrdfFile(const std::string& path, const std::string& base,
+                                                     const std::string& tip,
+                                                     const std::vector<std::string>& joint_names)
+{
+  return fromUrdfString(readFile(path, "URDF"), base, tip, joint_names);
+}
+
+std::shared_ptr<RobotModel> RobotModel::fromUrdfString(const std::string& urdf_xml, const std::string& base,
+                                                       const std::string& tip,
+                                                       const std::vector<std::string>& joint_names)
+{
+  if (urdf_xml.empty())
+    throw std::runtime_error("robot description is empty");
+  urdf::ModelInterfaceSharedPtr urdf = urdf::parseURDF(urdf_xml);
+  if (!urdf)
+    throw std::runtime_error("robot description is not a valid URDF");
+  KDL::Tree tree;
+  if (!kdl_parser::treeFromUrdfModel(*urdf, tree))
+    throw std::runtime_error("kdl_parser could not build a KDL tree from the URDF");
+  std::shared_ptr<RobotModel> m(new RobotModel());
+  m->base_ = base;
+  m->tip_ = tip;
+  if (!tree.getChain(base, tip, m->chain_))
+    throw std::runtime_error("no KDL chain from '" + base + "' to '" + tip + "' in the URDF");
+
+  std::map<std::string, int> link_segment;
+  bool movable_seen = false;
+  std::map<std::string, bool> link_movable;
+  for (unsigned s = 0; s < m->chain_.getNrOfSegments(); ++s)
+  {
+    const KDL::Segment& seg = m->chain_.getSegment(s);
+    const KDL::Joint& j = seg.getJoint();
+    if (j.getType() != KDL::Joint::None)
+    {
+      urdf::JointConstSharedPtr uj = urdf->getJoint(j.getName());
+      if (!uj || !uj->limits)
+        throw std::runtime_error("joint '" + j.getName() + "' has no <limit> in the URDF");
+      if (uj->type == urdf::Joint::CONTINUOUS)
+        throw std::runtime_error("continuous joint '" + j.getName() + "' is not supported");
+      JointLimits l;
+      l.name = j.getName();
+      l.prismatic = uj->type == urdf::Joint::PRISMATIC;
+      l.lower = uj->limits->lower;
+      l.upper = uj->limits->upper;
+      l.max_velocity = uj->limits->velocity;
+      m->segment_joint_.push_back(static_cast<int>(m->limits_.size()));
+      m->joint_names_.push_back(l.name);
+      m->limits_.push_back(l);
+      movable_seen = true;
+    }
+    else
+    {
+      m->segment_joint_.push_back(-1);
+    }
+    link_segment[seg.getName()] = static_cast<int>(s);
+    link_movable[seg.getName()] = movable_seen;
+  }
+  if (!joint_names.empty() && joint_names != m->joint_names_)
+  {
+    std::string chain_order;
+    for (const auto& n : m->joint_names_)
+      chain_order += (chain_order.empty() ? "" : ", ") + n;
+    throw std::runtime_error("configured joint order differs from the chain's: " + chain_order);
+  }
+
+  // collision geometry of every link, placed on the chain or statically (fixed joints to the base)
+  std::vector<urdf::LinkSharedPtr> all_links;
+  urdf->getLinks(all_links);
+  for (const auto& ul : all_links)
+  {
+    if (ul->collision_array.empty())
+      continue;
+    LinkGeometry g;
+    g.name = ul->name;
+    for (const auto& c : ul->collision_array)
+    {
+      if (!c || !c->geometry)
+        continue;
+      Primitive p;
+      p.origin = toKdl(c->origin);
+      switch (c->geometry->type)
+      {
+        case urdf::Geometry::BOX:
+        {
+          auto b = std::dynamic_pointer_cast<urdf::Box>(c->geometry);
+          p.type = ShapeType::Box;
+          p.dims = Eigen::Vector3d(b->dim.x, b->dim.y, b->dim.z);
+          break;
+        }
+        case urdf::Geometry::CYLINDER:
+        {
+          auto cy = std::dynamic_pointer_cast<urdf::Cylinder>(c->geometry);
+          p.type = ShapeType::Cylinder;
+          p.dims = Eigen::Vector3d(cy->radius, cy->length, 0.0);
+          break;
+        }
+        case urdf::Geometry::SPHERE:
+        {
+          auto sp = std::dynamic_pointer_cast<urdf::Sphere>(c->geometry);
+          p.type = ShapeType::Sphere;
+          p.dims = Eigen::Vector3d(sp->radius, 0.0, 0.0);
+          break;
+        }
+        default:
+          throw std::runtime_error("link '" + ul->name + "': only box, cylinder and sphere collision geometry "
+                                   "is supported");
+      }
+      g.shapes.push_back(p);
+    }
+    if (g.shapes.empty())
+      continue;
+    auto it = link_segment.find(ul->name);
+    if (it != link_segment.end())
+    {
+      g.segment = it->second;
+      g.movable = link_movable[ul->name];
+    }
+    else if (ul->name == base)
+    {
+      g.static_pose = KDL::Frame::Identity();
+    }
+    else
+    {
+      // walk up to the base through fixed joints only
+      KDL::Frame pose = KDL::Frame::Identity();
+      urdf::LinkConstSharedPtr l = ul;
+      bool ok = true;
+      while (l && l->name != base)
+      {
+        urdf::JointConstSharedPtr pj = l->parent_joint;
+        if (!pj || pj->type != urdf::Joint::FIXED)
+        {
+          ok = false;
+          break;
+        }
+        pose = toKdl(pj->parent_to_joint_origin_transform) * pose;
+        l = l->getParent();
+      }
+      if (!ok || !l)
+        continue;  // geometry not on the planning chain and not fixed to the base: ignored
+      g.static_pose = pose;
+    }
+    m->links_.push_back(g);
+  }
+  m->computeLeverArms();
+  return m;
+}
+
+void RobotModel::loadJointLimitsYaml(const std::string& path)
+{
+  loadJointLimitsYamlString(readFile(path, "joint limits"));
+}
+
+void RobotModel::loadJointLimitsYamlString(const std::string& text)
+{
+  YAML::Node root;
+  try
+  {
+    root = YAML::Load(text);
+  }
+  catch (const YAML::Exception& e)
+  {
+    throw std::runtime_error(std::string("joint limits YAML: ") + e.what());
+  }
+  YAML::Node jl = root["joint_limits"];
+  if (!jl || !jl.IsMap())
+    throw std::runtime_error("joint limits YAML has no 'joint_limits' map");
+  for (auto& l : limits_)
+  {
+    YAML::Node n = jl[l.name];
+    if (!n)
+      continue;
+    try
+    {
+      if (n["has_position_limits"] && n["has_position_limits"].as<bool>())
+      {
+        if (n["min_position"])
+          l.lower = std::max(l.lower, n["min_position"].as<double>());
+        if (n["max_position"])
+          l.upper = std::min(l.upper, n["max_position"].as<double>());
+      }
+      if (n["has_velocity_limits"] && n["has_velocity_limits"].as<bool>() && n["max_velocity"])
+      {
+        double v = n["max_velocity"].as<double>();
+        l.max_velocity = l.max_velocity > 0.0 ? std::min(l.max_velocity, v) : v;
+      }
+      if (n["has_acceleration_limits"] && n["has_acceleration_limits"].as<bool>() && n["max_acceleration"])
+        l.max_acceleration = n["max_acceleration"].as<double>();
+    }
+    catch (const YAML::Exception& e)
+    {
+      throw std::runtime_error("joint limits YAML, joint '" + l.name + "': " + e.what());
+    }
+  }
+}
+
+int RobotModel::jointIndex(const std::string& name) const
+{
+  for (std::size_t i = 0; i < joint_names_.size(); ++i)
+    if (joint_names_[i] == name)
+      return static_cast<int>(i);
+  return -1;
+}
+
+void RobotModel::segmentFrames(const Config& q, std::vector<KDL::Frame>& frames) const
+{
+  const unsigned n = chain_.getNrOfSegments();
+  frames.resize(n);
+  KDL::Frame f = KDL::Frame::Identity();
+  for (unsigned s = 0; s < n; ++s)
+  {
+    int j = segment_joint_[s];
+    f = f * chain_.getSegment(s).pose(j >= 0 ? q[j] : 0.0);
+    frames[s] = f;
+  }
+}
+
+void RobotModel::linkFrames(const Config& q, std::vector<KDL::Frame>& frames) const
+{
+  thread_local std::vector<KDL::Frame> seg;
+  segmentFrames(q, seg);
+  frames.resize(links_.size());
+  for (std::size_t i = 0; i < links_.size(); ++i)
+    frames[i] = links_[i].segment >= 0 ? seg[links_[i].segment] : links_[i].static_pose;
+}
+
+KDL::Frame RobotModel::eeFrame(const Config& q) const
+{
+  KDL::Frame f = KDL::Frame::Identity();
+  for (unsigned s = 0; s < chain_.getNrOfSegments(); ++s)
+  {
+    int j = segment_joint_[s];
+    f = f * chain_.getSegment(s).pose(j >= 0 ? q[j] : 0.0);
+  }
+  return f;
+}
+
+Eigen::Vector3d RobotModel::eePosition(const Config& q) const
+{
+  KDL::Frame f = eeFrame(q);
+  return Eigen::Vector3d(f.p.x(), f.p.y(), f.p.z());
+}
+
+std::string RobotModel::checkConfig(const Config& q, const std::string& what, double tol) const
+{
+  if (q.size() != dof())
+    return what + ": expected " + std::to_string(dof()) + " joint values, got " + std::to_string(q.size());
+  for (std::size_t i = 0; i < q.size(); ++i)
+  {
+    if (!std::isfinite(q[i]))
+      return what + ": joint " + joint_names_[i] + " is not finite (" + std::to_string(q[i]) + ")";
+    if (q[i] < limits_[i].lower - tol || q[i] > limits_[i].upper + tol)
+    {
+      std::ostringstream ss;
+      ss << what << ": joint " << joint_names_[i] << " = " << q[i] << " outside its limits [" << limits_[i].lower
+         << ", " << limits_[i].upper << "]";
+      return ss.str();
+    }
+  }
+  return std::string();
+}
+
+void RobotModel::computeLeverArms()
+{
+  // r_i = max over geometry downstream of joint i of (sum of segment offsets from the joint's frame to
+  // the link frame) + (|primitive origin| + primitive bounding radius). Configuration independent and
+  // conservative; prismatic joints move every downstream point by exactly |dq|.
+  const unsigned n = chain_.getNrOfSegments();
+  lever_.assign(dof(), 0.0);
+  for (unsigned s = 0; s < n; ++s)
+  {
+    int j = segment_joint_[s];
+    if (j < 0)
+      continue;
+    if (limits_[j].prismatic)
+    {
+      lever_[j] = 1.0;
+      continue;
+    }
+    double best = 0.0;
+    for (const auto& g : links_)
+    {
+      if (g.segment < static_cast<int>(s))
+        continue;
+      double reach = 0.0;
+      for (int k = static_cast<int>(s) + 1; k <= g.segment; ++k)
+        reach += chain_.getSegment(k).getFrameToTip().p.Norm();
+      for (const auto& p : g.shapes)
+        best = std::max(best, reach + p.origin.p.Norm() + p.boundingRadius());
+    }
+    lever_[j] = best;
+  }
+}
+
+double RobotModel::motionBound(const Config& a, const Config& b) const
+{
+  double d = 0.0;
+  for (std::size_t i = 0; i < lever_.size(); ++i)
+    d += lever_[i] * std::fabs(b[i] - a[i]);
+  return d;
+}
+
+double RobotModel::distance(const Config& a, const Config& b)
+{
+  double s = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    s += (b[i] - a[i]) * (b[i] - a[i]);
+  return std::sqrt(s);
+}
+
+}  // namespace agsim_planning

@@ -1,0 +1,238 @@
+"""Benchmark of the simulator (``rosrun agsim_sim bench``, ``make bench``).
+
+Figures, all measured in the same run:
+1. baseline: the bare pybullet step loop at 1 ms (no controller, no ROS);
+2. the ROS-free Simulator loop (JTC + gravity compensation + contacts) while a trajectory runs;
+3. the sim node (real process, real_time_factor 0, use_sim_time, /clock, /joint_states at 50 Hz)
+   with robot_state_publisher subscribed, executing trajectories, read from /joint_states stamps;
+4. tracking error (max, RMS per joint) and final end-effector error of the thesis' 5 s trajectory,
+   gravity on and off (the offline executor, same controller code as the node).
+A private master on a free port is started for 3 and stopped at the end (the node's output goes
+to $AGSIM_BENCH_NODE_LOG if set). Options: --seconds (node window), --rounds, --no-node.
+"""
+import argparse
+import os
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+
+from agsim_description import load_model, urdf_path
+from agsim_sim.execute import execute_trajectory, min_jerk, position_ik
+from agsim_sim.sim import Simulator
+from agsim_sim.trajectory import JointTrajectory
+
+
+def bare_rtf(seconds):
+    """Real-time factor of stepping pybullet alone (the robot holding, motors off)."""
+    sim = Simulator()
+    sim.reset(sim.model.config.named_states["thesis_start"])
+    ph = sim.physics
+    n = int(seconds / sim.dt)
+    w, c = time.perf_counter(), time.process_time()
+    for _ in range(n):
+        ph.step()
+    rtf = n * sim.dt / (time.perf_counter() - w), n * sim.dt / max(time.process_time() - c, 1e-9)
+    sim.close()
+    return rtf
+
+
+def shuttle(model, q_goal, legs, duration=5.0):
+    """Back-and-forth trajectory start <-> goal (cubic, at rest at each end), ``legs`` legs."""
+    q0 = model.config.named_states["thesis_start"]
+    times = np.arange(legs + 1) * duration + 0.01
+    pos = np.array([q0 if k % 2 == 0 else q_goal for k in range(legs + 1)])
+    return times, pos, np.zeros_like(pos)
+
+
+def simulator_rtf(seconds, model, q_goal, **kw):
+    sim = Simulator(model=model, **kw)
+    t, p, v = shuttle(model, q_goal, int(seconds / 5.0) + 2)
+    sim.reset(p[0])
+    sim.controller.command(JointTrajectory.from_arrays(sim.joint_names, t, p, v), sim.t, sim.q)
+    n = int(seconds / sim.dt)
+    w, c = time.perf_counter(), time.process_time()
+    sim.step(n)
+    rtf = n * sim.dt / (time.perf_counter() - w), n * sim.dt / max(time.process_time() - c, 1e-9)
+    sim.close()
+    return rtf
+
+
+class PrivateMaster:
+    """A ROS master on a free port in this process (as rostest does), with rospy initialised on it."""
+
+    def __enter__(self):
+        import rosgraph
+        import rospy
+        from rosmaster.master import Master
+        self.master = Master(port=0)
+        self.master.start()
+        while not self.master.ok():
+            time.sleep(0.05)
+        os.environ["ROS_MASTER_URI"] = self.master.uri
+        # this process measures in wall time: init rospy before use_sim_time is set (no /clock subscription)
+        rospy.init_node("agsim_bench", disable_signals=True)
+        m = rosgraph.Master("/agsim_bench")
+        m.setParam("/use_sim_time", True)
+        with open(urdf_path(), encoding="utf-8") as f:
+            m.setParam("/robot_description", f.read())
+        return self
+
+    def __exit__(self, *exc):
+        import rospy
+        rospy.signal_shutdown("bench done")
+        self.master.stop()
+
+
+def _cpu_seconds(pid):
+    """User + system CPU time of a process (Linux /proc)."""
+    with open(f"/proc/{pid}/stat", encoding="ascii") as f:
+        fields = f.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def node_rtf(seconds, model, q_goal, node_args=(), rsp=False):
+    """RTF of the real sim node process, from /joint_states stamps (this process subscribes), optionally
+    with robot_state_publisher also subscribed (/joint_states and /clock, use_sim_time)."""
+    import rospy
+    from sensor_msgs.msg import JointState
+    from trajectory_msgs.msg import JointTrajectory as TrajMsg, JointTrajectoryPoint
+
+    env = dict(os.environ)
+    script = os.path.normpath(os.path.join(os.path.dirname(__file__), "..", "..", "scripts", "sim_node"))
+    log = open(os.environ.get("AGSIM_BENCH_NODE_LOG", os.devnull), "a")
+    node_args = tuple(node_args) + tuple(os.environ.get("AGSIM_BENCH_NODE_ARGS", "").split())
+    procs = [subprocess.Popen([sys.executable, script, "__name:=agsim_sim", "_real_time_factor:=0.0", *node_args],
+                              env=env, stdout=log, stderr=subprocess.STDOUT)]
+    if rsp:
+        procs.append(subprocess.Popen(["rosrun", "robot_state_publisher", "robot_state_publisher"], env=env,
+                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+    last = {}
+    samples = []
+    lock = threading.Lock()
+
+    def on_js(msg):
+        with lock:
+            last["v"] = (time.perf_counter(), msg.header.stamp.to_sec())
+            samples.append(last["v"])
+    sub = rospy.Subscriber("/joint_states", JointState, on_js, queue_size=1)
+    pub = rospy.Publisher("/arm_gantry_controller/command", TrajMsg, queue_size=1, latch=True)
+    try:
+        deadline = time.perf_counter() + 60.0
+        while "v" not in last and time.perf_counter() < deadline:
+            time.sleep(0.05)
+        if "v" not in last:
+            raise RuntimeError("the sim node did not start")
+        t, p, v = shuttle(model, q_goal, 400)
+        msg = TrajMsg(joint_names=list(model.config.joint_names))
+        for k in range(len(t)):
+            msg.points.append(JointTrajectoryPoint(positions=p[k].tolist(), velocities=v[k].tolist(),
+                                                   time_from_start=rospy.Duration.from_sec(t[k])))
+        pub.publish(msg)
+        time.sleep(1.0)
+        with lock:
+            w0, s0 = last["v"]
+            c0 = _cpu_seconds(procs[0].pid)
+            del samples[:]
+        time.sleep(seconds)
+        with lock:
+            w1, s1 = last["v"]
+            c1 = _cpu_seconds(procs[0].pid)
+            pts = np.array(samples)
+        # best 1 s (wall) window: the least disturbed stretch on a shared machine
+        best = 0.0
+        j = 0
+        for i in range(len(pts)):
+            while j < len(pts) and pts[j, 0] - pts[i, 0] < 1.0:
+                j += 1
+            if j < len(pts):
+                best = max(best, (pts[j, 1] - pts[i, 1]) / (pts[j, 0] - pts[i, 0]))
+        return (s1 - s0) / (w1 - w0), best, (s1 - s0) / max(c1 - c0, 1e-9)
+    finally:
+        sub.unregister()
+        pub.unregister()
+        for p in procs:
+            p.terminate()
+        for p in procs:
+            try:
+                p.wait(10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+        time.sleep(0.5)
+
+
+def tracking(model, q_goal, gravity):
+    q0 = model.config.named_states["thesis_start"]
+    t, p, v, a = min_jerk(q0, q_goal, 5.0, 26)
+    w = time.perf_counter()
+    r = execute_trajectory(model.config.joint_names, t, p, v, a, gravity=gravity, settle_time=1.0, record_every=1,
+                           model=model)
+    wall = time.perf_counter() - w
+    return r, wall
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seconds", type=float, default=8.0, help="wall seconds per node measurement")
+    ap.add_argument("--rounds", type=int, default=7, help="interleaved rounds of the offline measurements")
+    ap.add_argument("--no-node", action="store_true", help="skip the ROS node measurement")
+    args = ap.parse_args(argv)
+    model = load_model()
+    cfg = model.config
+    q_goal = position_ik(model, cfg.named_states["thesis_goal_reached"], cfg.goal_position, weights=[0, 0] + [1] * 7)
+    print(f"agsim_sim bench: 1 ms physics, 9 joints; load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} "
+          "cores (shared machine: compare each figure with the baseline of the same run; 'per CPU second' = "
+          "sim seconds per CPU second the process got, i.e. the speed on a core of its own)")
+    # interleaved rounds, best of each: the machine is shared, the best round is the least disturbed
+    rounds = {"base": [], "g1": [], "g10": []}
+    for _ in range(args.rounds):
+        rounds["base"].append(bare_rtf(3.0))
+        rounds["g1"].append(simulator_rtf(3.0, model, q_goal))
+        rounds["g10"].append(simulator_rtf(3.0, model, q_goal, gravity_comp_every=10))
+    base = max(w for w, _ in rounds["base"])
+
+    def fig(key):
+        w = [x for x, _ in rounds[key]]
+        c = [x for _, x in rounds[key]]
+        return (f"{max(w):6.1f} x real time (best of {len(w)}; median {np.median(w):5.1f}; "
+                f"{100 * max(w) / base:.0f}% of baseline); per CPU second {np.median(c):5.1f} x")
+    print(f"  baseline: bare pybullet step loop (no controller)           : {fig('base')}")
+    print(f"  Simulator loop: JTC + gravity comp every step + contacts    : {fig('g1')}")
+    print(f"  Simulator loop, gravity comp every 10 steps                 : {fig('g10')}")
+    if not args.no_node:
+        with PrivateMaster():
+            for label, rsp, extra in (
+                    ("sim node, /joint_states 50 Hz (1 subscriber)   ", False, ()),
+                    ("  + robot_state_publisher (/joint_states, /clock)", True, ()),
+                    ("  same, ~synchronous_publish:=true              ", True, ("_synchronous_publish:=true",))):
+                try:
+                    r, best, cpu = node_rtf(args.seconds, model, q_goal, extra, rsp=rsp)
+                    print(f"  {label}          : {best:6.1f} x real time (best 1 s; mean {r:5.1f} over "
+                          f"{args.seconds:.0f} s; {100 * best / base:.0f}% of baseline); per CPU second of the "
+                          f"node {cpu:5.1f} x")
+                except Exception as e:  # noqa: BLE001 - report and go on with the offline figures
+                    print(f"  sim node ({label}): failed: {e}")
+    print("  tracking, thesis 5 s trajectory (min-jerk, 26 quintic points), start -> goal (gantry 1.993 m):")
+    first = None
+    for gravity in (True, False):
+        r, _ = tracking(model, q_goal, gravity)
+        mx, rms = r.tracking_error()
+        ee_err = np.linalg.norm(r.ee[-1] - cfg.goal_position)
+        print(f"    gravity {'on ' if gravity else 'off'}: {r.error_name}, EE error at t={r.t[-1]:.2f} s: "
+              f"{1000 * ee_err:.3f} mm; max EE deviation from the planned EE path "
+              f"{1000 * r.ee_path_error(model):.2f} mm")
+        if first is not None and first.q.shape == r.q.shape:
+            print(f"      joint tracking as with gravity on: max |q_on - q_off| = {np.max(np.abs(first.q - r.q)):.1e} "
+                  "(the KDL gravity feed-forward cancels pybullet's gravity exactly)")
+            continue
+        first = r
+        print(f"      {'joint':20s} {'max |e|':>10s} {'RMS':>10s}  (m or rad)")
+        for j, name in enumerate(r.joint_names):
+            print(f"      {name:20s} {mx[j]:10.2e} {rms[j]:10.2e}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,193 @@
+"""Offline (ROS-free) execution of a joint trajectory in the simulator, as the action would run it.
+
+>>> r = execute_trajectory(names, [0.0, 5.0], [q_start, q_goal])
+>>> r.success, r.error_string, r.ee[-1]
+"""
+from dataclasses import dataclass, field
+from typing import List, Tuple
+
+import numpy as np
+
+from agsim_sim import trajectory as tj
+from agsim_sim.controller import Goal
+from agsim_sim.sim import Simulator
+from agsim_sim.trajectory import JointTrajectory, TrajectoryError
+
+
+@dataclass
+class ExecutionResult:
+    """Recorded execution. Arrays have one row per record (every ``record_every`` steps, plus the
+    first and last step); joint columns are in ``joint_names`` (the controller's order)."""
+    joint_names: List[str]
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    tau: np.ndarray                 # applied (clamped) efforts
+    q_des: np.ndarray
+    qd_des: np.ndarray
+    ee: np.ndarray                  # end-effector position (KDL FK of q), world frame
+    torque_saturated: np.ndarray    # (records, n) bool: the command exceeded the effort limit
+    contacts: List[Tuple[float, str, str, float]] = field(default_factory=list)  # (t, link_a, link_b, depth)
+    contact_count: int = 0          # contact onsets during the goal (the action result's field)
+    error_code: int = tj.SUCCESSFUL
+    error_string: str = ""
+    finished_at: float = float("nan")  # sim time the goal ended (nan: refused or not finished)
+
+    @property
+    def success(self):
+        return self.error_code == tj.SUCCESSFUL
+
+    @property
+    def error_name(self):
+        return tj.ERROR_NAMES.get(self.error_code, str(self.error_code))
+
+    def ee_path_error(self, model):
+        """Largest distance (m) between the EE (FK of q) and the desired EE (FK of q_des) over the records."""
+        if not len(self.q):
+            return float("nan")
+        des = np.array([model.fk(x) for x in self.q_des])
+        return float(np.max(np.linalg.norm(self.ee - des, axis=1)))
+
+    def tracking_error(self):
+        """(max |q_des - q|, RMS) per joint over the records."""
+        e = self.q_des - self.q
+        return np.max(np.abs(e), axis=0), np.sqrt(np.mean(e * e, axis=0))
+
+
+def execute_trajectory(joint_names, times, positions, velocities=None, accelerations=None, start=None,
+                       gravity=True, dt=0.001, settle_time=1.0, record_every=10, path_tolerance=None,
+                       goal_tolerance=None, goal_time_tolerance=0.0, simulator=None, **sim_kwargs):
+    """Run a trajectory from ``start`` (default: its first positions) and record it.
+
+    ``times`` are time_from_start (s); ``positions`` (m, n) with columns in ``joint_names`` order (any
+    order of the controller's joints); ``velocities``/``accelerations`` optional, same shape. The
+    trajectory starts at t = 0 (header stamp 0); the simulation runs until the last point +
+    ``settle_time`` (recording the robot holding after success), or stops early when the goal
+    aborts. If the goal has not ended by then, the result is GOAL_TOLERANCE_VIOLATED (the
+    controller's own goal_time check decides first when goal_time <= settle_time). Invalid input
+    comes back as the controller's error code/string with empty records. ``path_tolerance`` and
+    ``goal_tolerance``: lists of controller.JointToleranceSpec; ``simulator``: reuse a Simulator
+    (it is reset to ``start``; note its gravity setting wins over ``gravity``).
+    """
+    own = simulator is None
+    sim = Simulator(gravity=gravity, dt=dt, **sim_kwargs) if own else simulator
+    try:
+        return _run(sim, joint_names, times, positions, velocities, accelerations, start, settle_time,
+                    record_every, path_tolerance, goal_tolerance, goal_time_tolerance)
+    finally:
+        if own:
+            sim.close()
+
+
+def _run(sim, joint_names, times, positions, velocities, accelerations, start, settle_time, record_every,
+         path_tolerance, goal_tolerance, goal_time_tolerance):
+    n = sim.n
+    names = list(joint_names)
+    empty = np.zeros((0, n))
+
+    def refused(code, msg):
+        return ExecutionResult(sim.joint_names, np.zeros(0), empty, empty, empty, empty, empty, np.zeros((0, 3)),
+                               np.zeros((0, n), dtype=bool), [], 0, code, msg)
+
+    try:
+        times = np.asarray(times, dtype=float).ravel()
+        positions = np.asarray(positions, dtype=float)
+        if positions.ndim != 2 or positions.shape[0] != times.size:
+            raise TrajectoryError(tj.INVALID_GOAL, f"positions must have shape ({times.size}, {len(names)}), "
+                                                   f"got {positions.shape}")
+        for nm, arr in (("velocities", velocities), ("accelerations", accelerations)):
+            if arr is not None and np.shape(arr) != positions.shape:
+                raise TrajectoryError(tj.INVALID_GOAL, f"{nm} must have the shape of positions {positions.shape}, "
+                                                       f"got {np.shape(arr)}")
+        traj = JointTrajectory.from_arrays(names, times, positions, velocities, accelerations, stamp=0.0)
+        perm, _ = tj.validate(traj, sim.joint_names, sim.limits)
+    except TrajectoryError as e:
+        return refused(e.code, e.message)
+    if start is None:
+        start = positions[0][perm] if positions.shape[0] else sim.q
+    start = np.asarray(start, dtype=float)
+    if start.shape != (n,) or not np.all(np.isfinite(start)):
+        return refused(tj.INVALID_GOAL, f"start must be {n} finite joint values in controller order")
+    sim.reset(start)
+    goal = Goal(path_tolerance or [], goal_tolerance or [], goal_time_tolerance)
+    try:
+        sim.controller.command(traj, sim.t, sim.q, goal)
+    except TrajectoryError as e:
+        return refused(e.code, e.message)
+    t0 = sim.t
+    t_end = t0 + (times[-1] if times.size else 0.0)
+    stop_at = t_end + settle_time + 2.0 * sim.dt
+    rec = {k: [] for k in ("t", "q", "qd", "tau", "q_des", "qd_des", "sat")}
+    contacts = []
+    sat = np.zeros(n, dtype=bool)
+    ctrl = sim.controller
+    finished_at = float("nan")
+
+    def record():
+        rec["t"].append(sim.t - t0)
+        rec["q"].append(sim.q)
+        rec["qd"].append(sim.qd)
+        rec["tau"].append(sim.physics.tau.copy())
+        rec["q_des"].append(ctrl.q_des.copy())
+        rec["qd_des"].append(ctrl.qd_des.copy())
+        rec["sat"].append(sat.copy())
+
+    record()
+    k = 0
+    while True:
+        sim.step()
+        k += 1
+        sat |= sim.physics.saturated
+        for a, b, depth, _ in sim.contacts:
+            contacts.append((sim.t - t0, a, b, depth))
+        done = goal.code is not None
+        if done and np.isnan(finished_at):
+            finished_at = sim.t - t0
+        last = (done and (goal.code != tj.SUCCESSFUL or sim.t >= stop_at - 1e-9)) or sim.t >= stop_at - 1e-9
+        if k % record_every == 0 or last:
+            record()
+            sat[:] = False
+        if last:
+            break
+    if goal.code is None:
+        ctrl.preempt("execution ended")
+        code, msg = tj.GOAL_TOLERANCE_VIOLATED, (f"goal not reached within settle_time {settle_time} s after the "
+                                                 f"last point: {ctrl.joint_names[int(np.argmax(np.abs(ctrl.error)))]}"
+                                                 f" has the largest error {np.max(np.abs(ctrl.error)):.4g}")
+    else:
+        code, msg = goal.code, goal.message
+    q = np.array(rec["q"])
+    ee = np.array([sim.model.fk(x) for x in q])
+    return ExecutionResult(sim.joint_names, np.array(rec["t"]), q, np.array(rec["qd"]), np.array(rec["tau"]),
+                           np.array(rec["q_des"]), np.array(rec["qd_des"]), ee, np.array(rec["sat"]), contacts,
+                           goal.contact_count, code, msg, finished_at)
+
+
+def min_jerk(q0, q1, duration, count=51):
+    """Minimum-jerk waypoints (times, positions, velocities, accelerations) from q0 to q1."""
+    q0, q1 = np.asarray(q0, dtype=float), np.asarray(q1, dtype=float)
+    t = np.linspace(0.0, duration, count)
+    s = t / duration
+    d = q1 - q0
+    pos = q0 + np.outer(10 * s**3 - 15 * s**4 + 6 * s**5, d)
+    vel = np.outer((30 * s**2 - 60 * s**3 + 30 * s**4) / duration, d)
+    acc = np.outer((60 * s - 180 * s**2 + 120 * s**3) / duration**2, d)
+    return t, pos, vel, acc
+
+
+def position_ik(model, q_init, target, iterations=200, damping=1e-3, tol=1e-6, weights=None):
+    """Damped least-squares IK for the end-effector position (KDL FK/Jacobian), within joint limits.
+
+    ``weights`` (n,) scale each joint's share of the motion (0 freezes a joint). Returns q.
+    """
+    q = np.asarray(q_init, dtype=float).copy()
+    target = np.asarray(target, dtype=float)
+    W = np.ones(model.n) if weights is None else np.asarray(weights, dtype=float)
+    for _ in range(iterations):
+        e = target - model.fk(q)
+        if np.linalg.norm(e) < tol:
+            break
+        J = model.jacobian(q) * W
+        dq = J.T @ np.linalg.solve(J @ J.T + damping * np.eye(3), e)
+        q = model.clamp(q + W * dq)
+    return q

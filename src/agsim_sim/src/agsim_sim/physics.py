@@ -1,0 +1,160 @@
+"""pybullet world of the arm-gantry (ROS-free): effort-controlled joints, contacts.
+
+- DIRECT mode, URDF loaded with its own inertias (URDF_USE_INERTIA_FROM_FILE; otherwise pybullet
+  recomputes them from the collision shapes), fixed base, self-collision on; the tank is a link of
+  the same body, so robot-vs-tank contacts are self-contacts. Allowed pairs (collision.yaml) are
+  filtered out with setCollisionFilterPair.
+- Fixed time step (1 ms default; pybullet's own default is 1/240 s); link damping set explicitly
+  to pybullet's default 0.04 (linear and angular), joint damping/friction 0 as in the URDF.
+- Torque control is real: pybullet's default velocity motors are disabled once with
+  VELOCITY_CONTROL force 0, then TORQUE_CONTROL is sent every step, clamped to the URDF efforts.
+"""
+import contextlib
+import os
+import sys
+
+import numpy as np
+import pybullet as pb
+
+from agsim_description import urdf_path as _default_urdf
+
+TANK = "tank"
+
+
+@contextlib.contextmanager
+def _quiet_stdout():
+    """Silence C-level stdout (pybullet's importer warnings) for the duration of the block."""
+    try:
+        sys.stdout.flush()
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):
+        yield
+        return
+    saved = os.dup(fd)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), fd)
+            yield
+    finally:
+        os.dup2(saved, fd)
+        os.close(saved)
+
+
+class Physics:
+    """One pybullet client holding the robot (and tank)."""
+
+    def __init__(self, joint_names, urdf=None, dt=0.001, gravity=True, allowed_pairs=(), damping=0.04,
+                 g=9.81):
+        self.client = pb.connect(pb.DIRECT)
+        c = self.client
+        self.dt = float(dt)
+        self.g = float(g)
+        pb.setPhysicsEngineParameter(fixedTimeStep=self.dt, physicsClientId=c)
+        flags = pb.URDF_USE_INERTIA_FROM_FILE | pb.URDF_USE_SELF_COLLISION
+        with _quiet_stdout():   # pybullet prints "No inertial data" for the massless world/tank links
+            self.body = pb.loadURDF(urdf or _default_urdf(), useFixedBase=True, flags=flags, physicsClientId=c)
+        b = self.body
+        self.link_names = {-1: pb.getBodyInfo(b, physicsClientId=c)[0].decode()}
+        by_joint = {}
+        for i in range(pb.getNumJoints(b, physicsClientId=c)):
+            info = pb.getJointInfo(b, i, physicsClientId=c)
+            by_joint[info[1].decode()] = i
+            self.link_names[i] = info[12].decode()
+        self.link_index = {v: k for k, v in self.link_names.items()}
+        missing = [j for j in joint_names if j not in by_joint]
+        if missing:
+            raise ValueError(f"URDF has no joint(s) {missing}")
+        self.joint_names = list(joint_names)
+        self.idx = [by_joint[j] for j in joint_names]
+        self.n = len(self.idx)
+        self.effort_limit = np.array([pb.getJointInfo(b, i, physicsClientId=c)[10] for i in self.idx])
+        for i in range(-1, pb.getNumJoints(b, physicsClientId=c)):
+            pb.changeDynamics(b, i, linearDamping=damping, angularDamping=damping, physicsClientId=c)
+        for i in self.idx:
+            pb.changeDynamics(b, i, jointDamping=0.0, physicsClientId=c)
+        self.allowed = set()
+        for a, bb in allowed_pairs:
+            if a in self.link_index and bb in self.link_index:
+                la, lb = self.link_index[a], self.link_index[bb]
+                pb.setCollisionFilterPair(b, b, la, lb, 0, physicsClientId=c)
+                self.allowed.add(frozenset((la, lb)))
+        # disable the default velocity motors so torque control is real
+        pb.setJointMotorControlArray(b, self.idx, pb.VELOCITY_CONTROL, forces=[0.0] * self.n, physicsClientId=c)
+        self.set_gravity(gravity)
+        self._neg_limit = -self.effort_limit
+        self.tau = np.zeros(self.n)
+        self.tau_requested = np.zeros(self.n)
+
+    def set_gravity(self, on):
+        self.gravity = bool(on)
+        pb.setGravity(0.0, 0.0, -self.g if on else 0.0, physicsClientId=self.client)
+
+    def reset(self, q, qd=None):
+        """Teleport to ``q`` (velocity ``qd`` or zero)."""
+        qd = np.zeros(self.n) if qd is None else qd
+        for k, i in enumerate(self.idx):
+            pb.resetJointState(self.body, i, float(q[k]), float(qd[k]), physicsClientId=self.client)
+
+    def state(self):
+        """(q, qd) numpy arrays, one getJointStates call."""
+        s = pb.getJointStates(self.body, self.idx, physicsClientId=self.client)
+        return np.array([x[0] for x in s]), np.array([x[1] for x in s])
+
+    def apply(self, tau):
+        """Send joint efforts, clamped to the URDF effort limits; returns the applied efforts."""
+        self.tau_requested = tau
+        t = self.tau = np.minimum(np.maximum(tau, self._neg_limit), self.effort_limit)
+        pb.setJointMotorControlArray(self.body, self.idx, pb.TORQUE_CONTROL, forces=t.tolist(),
+                                     physicsClientId=self.client)
+        return t
+
+    @property
+    def saturated(self):
+        """Per joint: the last requested effort exceeded the effort limit (and was clamped)."""
+        return np.abs(self.tau_requested) > self.effort_limit
+
+    def step(self):
+        pb.stepSimulation(physicsClientId=self.client)
+
+    def contacts(self):
+        """Current contacts (link_a, link_b, depth m, position (3,)), one per link pair, deepest.
+
+        Self-contacts of the body (robot vs tank, robot vs robot) not in the allowed pairs, with
+        distance <= 0. The tank, when involved, is ``link_b``.
+        """
+        pts = pb.getContactPoints(self.body, self.body, physicsClientId=self.client)
+        if not pts:
+            return []
+        best = {}
+        for p in pts:
+            la, lb, dist = p[3], p[4], p[8]
+            if dist > 0.0 or la == lb:
+                continue
+            key = frozenset((la, lb))
+            if key in self.allowed:
+                continue
+            if key not in best or -dist > best[key][2]:
+                a, b = self.link_names[la], self.link_names[lb]
+                if a == TANK:
+                    a, b = b, a
+                best[key] = (a, b, -dist, np.array(p[5]))
+        return list(best.values())
+
+    def link_position(self, name):
+        """World position of a link frame (URDF link origin)."""
+        i = self.link_index[name]
+        if i == -1:
+            return np.array(pb.getBasePositionAndOrientation(self.body, physicsClientId=self.client)[0])
+        return np.array(pb.getLinkState(self.body, i, computeForwardKinematics=True,
+                                        physicsClientId=self.client)[4])
+
+    def close(self):
+        if self.client is not None:
+            try:
+                pb.disconnect(physicsClientId=self.client)
+            except pb.error:
+                pass
+            self.client = None
+
+    def __del__(self):
+        self.close()

@@ -1,0 +1,468 @@
+"""ROS adapter of the simulator (the thin node behind ``scripts/sim_node``).
+
+Gazebo + gazebo_ros_control + effort_controllers/JointTrajectoryController, as one rospy node:
+- publishes /clock (sim time; other nodes use use_sim_time), /joint_states (position, velocity,
+  effort; /joint_state_controller/publish_rate, 50 Hz), <controller>/state, /sim/contacts;
+- <controller>/command (trajectory_msgs/JointTrajectory), <controller>/follow_joint_trajectory
+  (agsim_sim/FollowJointTrajectory action, control_msgs' fields + contact_count; feedback at
+  action_monitor_rate);
+- services /sim/reset (ResetJoints), /sim/pause, /sim/unpause (std_srvs/Empty), /sim/step.
+All simulation work happens in the main loop's thread; callbacks queue requests and wait for it.
+Parameters (private): real_time_factor (1.0 = wall clock, 0 = as fast as possible), gravity (true),
+physics_step (0.001 s), gravity_compensation (true), gravity_comp_every (1), clock_rate (1000: at
+most that many /clock messages per wall second, like Gazebo's pub_clock_frequency),
+controller_namespace (arm_gantry_controller), initial_positions (thesis start), paused (false),
+synchronous_publish (false; true writes /clock and /joint_states from the loop's thread: faster,
+but a stalled subscriber then blocks the simulation).
+The controller namespace is filled from agsim_description's controllers.yaml when it has no gains.
+"""
+import math
+import queue
+import threading
+import time
+
+import actionlib
+import numpy as np
+import rospy
+from rospy.rostime import _set_rostime
+import yaml
+from actionlib_msgs.msg import GoalStatus
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_srvs.srv import Empty, EmptyResponse
+from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg, JointTrajectoryPoint
+
+from agsim_description import config_dir, load_model, urdf_path
+from agsim_sim import trajectory as tj
+from agsim_sim.controller import Goal, JointToleranceSpec
+from agsim_sim.msg import (Contact, Contacts, FollowJointTrajectoryAction, FollowJointTrajectoryFeedback,
+                           FollowJointTrajectoryResult, JointTrajectoryControllerState)
+from agsim_sim.sim import Simulator
+from agsim_sim.srv import (ResetJoints, ResetJointsResponse, StepSimulation, StepSimulationResponse)
+from agsim_sim.trajectory import JointTrajectory, TrajectoryError, TrajectoryPoint
+
+
+def trajectory_from_msg(msg):
+    """trajectory_msgs/JointTrajectory -> ROS-free JointTrajectory (stamp in s, 0 = now)."""
+    pts = [TrajectoryPoint(p.time_from_start.to_sec(), list(p.positions), list(p.velocities) or None,
+                           list(p.accelerations) or None) for p in msg.points]
+    return JointTrajectory(list(msg.joint_names), pts, msg.header.stamp.to_sec())
+
+
+def _tolerances(lst):
+    return [JointToleranceSpec(t.name, t.position, t.velocity, t.acceleration) for t in lst]
+
+
+def _point(pos, vel=None, acc=None):
+    p = JointTrajectoryPoint()
+    p.positions = pos.tolist()
+    if vel is not None:
+        p.velocities = vel.tolist()
+    if acc is not None:
+        p.accelerations = acc.tolist()
+    return p
+
+
+class SimNode:
+    """The simulator node; ``run()`` is the simulation loop (call from the main thread)."""
+
+    def __init__(self):
+        self.ns = rospy.get_param("~controller_namespace", "arm_gantry_controller").strip("/")
+        self._ensure_params()
+        self.model = load_model()
+        cfg = self.model.config
+        ctrl_cfg = rospy.get_param("/" + self.ns)
+        joints = list(ctrl_cfg.get("joints") or cfg.joint_names)
+        if joints != list(cfg.joint_names):
+            raise ValueError(f"/{self.ns}/joints {joints} must be the robot's joints in chain order "
+                             f"{cfg.joint_names}")
+        self.rtf = float(rospy.get_param("~real_time_factor", 1.0))
+        gravity = bool(rospy.get_param("~gravity", True))
+        dt = float(rospy.get_param("~physics_step", 0.001))
+        if not (math.isfinite(self.rtf) and self.rtf >= 0.0) or not (0.0 < dt <= 0.01):
+            raise ValueError(f"~real_time_factor must be >= 0 (got {self.rtf}), ~physics_step in (0, 0.01] s "
+                             f"(got {dt})")
+        self.sim = Simulator(model=self.model, gravity=gravity, dt=dt,
+                             gravity_comp=bool(rospy.get_param("~gravity_compensation", True)),
+                             gravity_comp_every=int(rospy.get_param("~gravity_comp_every", 1)),
+                             controller_config=ctrl_cfg)
+        self.names = self.sim.joint_names
+        q0 = rospy.get_param("~initial_positions", cfg.named_states.get("thesis_start", np.zeros(9)).tolist())
+        try:
+            self.sim.reset(self._reset_positions([], list(q0)))
+        except (TypeError, ValueError) as e:
+            raise ValueError(f"~initial_positions: {e}") from None
+        js_rate = float(rospy.get_param("/joint_state_controller/publish_rate", cfg.joint_state_rate))
+        st_rate = float(ctrl_cfg.get("state_publish_rate", 25.0))
+        fb_rate = float(ctrl_cfg.get("action_monitor_rate", 20.0))
+        # /clock: at most clock_rate messages per wall second (Gazebo's pub_clock_frequency); in
+        # real time that is every step, as fast as possible every few steps
+        clock_rate = float(rospy.get_param("~clock_rate", 1000.0))
+        self.clock_wall_period = 1.0 / clock_rate if clock_rate > 0 else 0.0
+        self._clock_wall = 0.0
+        # periods in physics steps
+        self.js_every = max(1, int(round(1.0 / (js_rate * dt))))
+        self.state_every = max(1, int(round(1.0 / (st_rate * dt))))
+        self.feedback_every = max(1, int(round(1.0 / (fb_rate * dt))))
+        self.paused = bool(rospy.get_param("~paused", False))
+        self.sim_time = _own_clock()
+        self.requests = queue.Queue()
+        self.contacts_published = False
+
+        # ~synchronous_publish: write /clock and /joint_states in this thread (rospy queue_size None)
+        # instead of handing each message to a queue thread: ~15% faster as fast as possible, but a
+        # stalled subscriber then blocks the simulation, so it is off by default
+        qs = None if rospy.get_param("~synchronous_publish", False) else 10
+        self.pub_clock = rospy.Publisher("/clock", Clock, queue_size=qs)
+        self.pub_js = rospy.Publisher("/joint_states", JointState, queue_size=qs)
+        self.pub_state = rospy.Publisher(f"/{self.ns}/state", JointTrajectoryControllerState, queue_size=10)
+        self.pub_contacts = rospy.Publisher("/sim/contacts", Contacts, queue_size=10)
+        self._js = JointState(name=list(self.names))
+        self._clock = Clock()
+        rospy.Subscriber(f"/{self.ns}/command", JointTrajectoryMsg, self._on_command, queue_size=10)
+        self.action = actionlib.ActionServer(f"/{self.ns}/follow_joint_trajectory", FollowJointTrajectoryAction,
+                                             self._on_goal, self._on_cancel, auto_start=False)
+        self.services = [
+            rospy.Service("/sim/reset", ResetJoints, self._srv_reset),
+            rospy.Service("/sim/pause", Empty, self._srv_pause),
+            rospy.Service("/sim/unpause", Empty, self._srv_unpause),
+            rospy.Service("/sim/step", StepSimulation, self._srv_step),
+        ]
+        self.add_extra_interfaces()
+        self.action.start()
+        self._publish(force=True)
+        rospy.loginfo("agsim sim: %d joints, dt %.4f s, gravity %s, real_time_factor %s, controller /%s",
+                      len(self.names), dt, "on" if gravity else "off", self.rtf or "as fast as possible", self.ns)
+
+    # ------------------------------------------------------------------ setup
+    def _ensure_params(self):
+        """Load controllers.yaml onto the parameter server where absent, and /robot_description."""
+        if not rospy.has_param(f"/{self.ns}/gains"):
+            with open(f"{config_dir()}/controllers.yaml", encoding="utf-8") as f:
+                data = yaml.safe_load(f)
+            ctrl = data.get("arm_gantry_controller", {})
+            rospy.set_param("/" + self.ns, ctrl)
+            if not rospy.has_param("/joint_state_controller"):
+                rospy.set_param("/joint_state_controller", data.get("joint_state_controller", {}))
+            rospy.loginfo("agsim sim: loaded controllers.yaml into /%s", self.ns)
+        if not rospy.has_param("/robot_description"):
+            with open(urdf_path(), encoding="utf-8") as f:
+                rospy.set_param("/robot_description", f.read())
+
+    def add_extra_interfaces(self):
+        """Hook for further services (e.g. the plan validator); runs before the action server starts."""
+        try:  # the plan validator's service /sim/validate_trajectory (agsim_sim/ValidateTrajectory)
+            from agsim_sim.validate.service import ValidateService
+            self.validator = ValidateService(self.model, current_positions=lambda: self.sim.q.copy())
+            self.services.append(self.validator.advertise("/sim/validate_trajectory"))
+        except Exception as e:  # noqa: BLE001 - the simulator runs on without it
+            rospy.logerr("agsim sim: plan validator unavailable: %s", e)
+
+    # ------------------------------------------------------------------ thread hand-over
+    def call(self, fn, timeout=10.0):
+        """Run ``fn()`` in the simulation thread and return its value (raises its exception)."""
+        box = {}
+        done = threading.Event()
+
+        def job():
+            try:
+                box["value"] = fn()
+            except Exception as e:  # noqa: BLE001 - re-raised in the caller's thread
+                box["error"] = e
+            done.set()
+
+        self.requests.put(job)
+        if not done.wait(timeout):
+            raise RuntimeError("the simulation thread did not answer in time")
+        if "error" in box:
+            raise box["error"]
+        return box.get("value")
+
+    def _drain(self, block=False):
+        try:
+            job = self.requests.get(timeout=0.02) if block else self.requests.get_nowait()
+        except queue.Empty:
+            return
+        while True:
+            try:
+                job()
+            except Exception as e:  # noqa: BLE001 - a failed request must not stop the simulation
+                rospy.logerr("agsim sim: request failed: %s: %s", type(e).__name__, e)
+            try:
+                job = self.requests.get_nowait()
+            except queue.Empty:
+                return
+
+    # ------------------------------------------------------------------ callbacks (ROS threads)
+    def _on_command(self, msg):
+        try:
+            traj = trajectory_from_msg(msg)
+        except Exception as e:  # noqa: BLE001 - malformed message
+            rospy.logerr("agsim sim: %s/command refused: %s", self.ns, e)
+            return
+
+        def job():
+            try:
+                self.sim.controller.command(traj, self.sim.t, self.sim.q)
+                if self.sim.controller.last_warning:
+                    rospy.logwarn("agsim sim: %s/command: %s", self.ns, self.sim.controller.last_warning)
+            except TrajectoryError as e:
+                rospy.logerr("agsim sim: %s/command refused (%s): %s; holding", self.ns,
+                             tj.ERROR_NAMES.get(e.code, e.code), e.message)
+        self.requests.put(job)
+
+    def _on_goal(self, gh):
+        g = gh.get_goal()
+        try:
+            traj = trajectory_from_msg(g.trajectory)
+            goal = Goal(_tolerances(g.path_tolerance), _tolerances(g.goal_tolerance),
+                        g.goal_time_tolerance.to_sec(), self._goal_done)
+        except Exception as e:  # noqa: BLE001 - malformed goal
+            self._reject(gh, tj.INVALID_GOAL, f"malformed goal: {e}")
+            return
+        goal.handle = gh
+
+        def job():
+            if gh.get_goal_status().status == GoalStatus.RECALLING:   # canceled before it was processed
+                gh.set_canceled(FollowJointTrajectoryResult(error_string="canceled before execution"),
+                                "canceled before execution")
+                return
+            try:
+                self.sim.controller.command(traj, self.sim.t, self.sim.q, goal)
+            except TrajectoryError as e:
+                self._reject(gh, e.code, e.message)
+                return
+            if goal.code is None:   # else an empty trajectory: stopped, and _goal_done already answered
+                gh.set_accepted()
+            if self.sim.controller.last_warning:
+                rospy.logwarn("agsim sim: goal: %s", self.sim.controller.last_warning)
+        self.requests.put(job)
+
+    def _reject(self, gh, code, message):
+        rospy.logerr("agsim sim: goal rejected (%s): %s", tj.ERROR_NAMES.get(code, code), message)
+        gh.set_rejected(FollowJointTrajectoryResult(error_code=code, error_string=message), message)
+
+    def _goal_done(self, goal, code, message):
+        gh = getattr(goal, "handle", None)
+        if gh is None:
+            return
+        if goal.code is None:
+            goal.code = code
+        res = FollowJointTrajectoryResult(error_code=code, error_string=message, contact_count=goal.contact_count)
+        status = gh.get_goal_status().status
+        if status not in (GoalStatus.ACTIVE, GoalStatus.PREEMPTING, GoalStatus.PENDING, GoalStatus.RECALLING):
+            return
+        if status in (GoalStatus.PENDING, GoalStatus.RECALLING):
+            gh.set_accepted()
+        if goal.preempted:
+            gh.set_canceled(res, message)
+        elif code == tj.SUCCESSFUL:
+            gh.set_succeeded(res, message)
+        else:
+            rospy.logwarn("agsim sim: goal aborted (%s): %s", tj.ERROR_NAMES.get(code, code), message)
+            gh.set_aborted(res, message)
+
+    def _on_cancel(self, gh):
+        def job():
+            goal = self.sim.controller.goal
+            if goal is not None and getattr(goal, "handle", None) is not None and \
+                    goal.handle.get_goal_id().id == gh.get_goal_id().id:
+                self.sim.controller.cancel(goal, self.sim.t, self.sim.q)
+        self.requests.put(job)
+
+    def _srv_reset(self, req):
+        try:
+            q = self._reset_positions(req.name, req.position)
+        except ValueError as e:
+            rospy.logerr("agsim sim: /sim/reset refused: %s", e)
+            return ResetJointsResponse(False, str(e))
+
+        def job():
+            self.sim.reset(q)
+            self._publish(force=True)
+        self.call(job)
+        return ResetJointsResponse(True, "reset to " + ", ".join(f"{v:.4g}" for v in q))
+
+    def _reset_positions(self, names, positions):
+        """Controller-order q from (names, positions) (empty names = controller order), or ValueError."""
+        names = list(names) or list(self.names)
+        pos = [float(v) for v in positions]
+        if len(set(names)) != len(names):
+            raise ValueError("name: duplicate joint names")
+        unknown = [n for n in names if n not in self.names]
+        if unknown:
+            raise ValueError(f"name: unknown joint(s) {', '.join(unknown)}")
+        if len(pos) != len(names):
+            raise ValueError(f"position has {len(pos)} values for {len(names)} names")
+        if not all(math.isfinite(v) for v in pos):
+            raise ValueError("position: values must be finite")
+        q = self.sim.q.copy()
+        for n, v in zip(names, pos):
+            q[self.names.index(n)] = v
+        lim = self.sim.limits
+        bad = [self.names[i] for i in np.flatnonzero((q < lim.lower - 1e-9) | (q > lim.upper + 1e-9))]
+        if bad:
+            raise ValueError(f"position: outside the joint limits for {', '.join(bad)}")
+        return q
+
+    def _srv_pause(self, _req):
+        self.call(lambda: setattr(self, "paused", True))
+        return EmptyResponse()
+
+    def _srv_unpause(self, _req):
+        def job():
+            self.paused = False
+            self._sync_wall()
+        self.call(job)
+        return EmptyResponse()
+
+    def _srv_step(self, req):
+        def job():
+            if not self.paused:
+                return False, "the simulation is running: call /sim/pause first"
+            left = int(req.steps)
+            while left > 0:
+                left -= self._advance(left)
+            self._publish(force=True)
+            return True, f"stepped {req.steps} step(s)"
+        ok, msg = self.call(job, timeout=max(10.0, req.steps * 0.01))
+        return StepSimulationResponse(ok, msg, rospy.Time.from_sec(self.sim.t))
+
+    # ------------------------------------------------------------------ loop
+    def _sync_wall(self):
+        self._wall0 = time.monotonic()
+        self._sim0 = self.sim.t
+
+    def _advance(self, max_steps):
+        """Step up to ``max_steps`` at once, stopping at the next publishing event; returns steps done."""
+        sim = self.sim
+        s = sim.steps
+        k = min(max_steps, self.js_every - s % self.js_every, self.state_every - s % self.state_every,
+                self.feedback_every - s % self.feedback_every)
+        sim.step(k)
+        s = sim.steps
+        w = time.monotonic()
+        if w - self._clock_wall >= self.clock_wall_period:
+            self._clock_wall = w
+            self._publish_clock()
+        if s % self.js_every == 0:
+            self._publish_joint_states()
+            self._publish_contacts()
+        if s % self.state_every == 0:
+            self._publish_state()
+        if s % self.feedback_every == 0:
+            self._publish_feedback()
+        return k
+
+    def _publish_clock(self):
+        now = rospy.Time.from_sec(self.sim.t)
+        self._clock.clock = now
+        if self.sim_time:
+            _set_rostime(now)
+        self.pub_clock.publish(self._clock)
+
+    def _publish(self, force=False):
+        self._publish_clock()
+        self._publish_joint_states()
+        self._publish_state()
+        self._publish_contacts()
+
+    def _publish_joint_states(self):
+        js = self._js
+        js.header.stamp = rospy.Time.from_sec(self.sim.t)
+        js.position = self.sim.q.tolist()
+        js.velocity = self.sim.qd.tolist()
+        js.effort = self.sim.physics.tau.tolist()
+        self.pub_js.publish(js)
+
+    def _publish_state(self):
+        c = self.sim.controller
+        m = JointTrajectoryControllerState()
+        m.header.stamp = rospy.Time.from_sec(self.sim.t)
+        m.joint_names = list(self.names)
+        m.desired = _point(c.q_des, c.qd_des, c.qdd_des)
+        m.actual = _point(self.sim.q, self.sim.qd)
+        m.error = _point(c.q_des - self.sim.q, c.qd_des - self.sim.qd)
+        self.pub_state.publish(m)
+
+    def _publish_feedback(self):
+        """Action feedback (desired, actual, error) of the active goal, at action_monitor_rate."""
+        goal = self.sim.controller.goal
+        gh = getattr(goal, "handle", None) if goal is not None else None
+        if gh is None:
+            return
+        c = self.sim.controller
+        fb = FollowJointTrajectoryFeedback()
+        fb.header.stamp = rospy.Time.from_sec(self.sim.t)
+        fb.joint_names = list(self.names)
+        fb.desired = _point(c.q_des, c.qd_des, c.qdd_des)
+        fb.actual = _point(self.sim.q, self.sim.qd)
+        fb.error = _point(c.q_des - self.sim.q, c.qd_des - self.sim.qd)
+        gh.publish_feedback(fb)
+
+    def _publish_contacts(self):
+        cs = self.sim.contacts
+        if not cs and not self.contacts_published:
+            return
+        m = Contacts()
+        m.header.stamp = rospy.Time.from_sec(self.sim.t)
+        m.header.frame_id = "world"
+        for a, b, depth, pos in cs:
+            c = Contact(link_a=a, link_b=b, depth=depth)
+            c.position.x, c.position.y, c.position.z = (float(x) for x in pos)
+            m.contacts.append(c)
+        self.pub_contacts.publish(m)
+        self.contacts_published = bool(cs)
+
+    def run(self):
+        try:
+            self._loop()
+        except rospy.ROSException:
+            if not rospy.is_shutdown():     # publishing to a closed topic is only normal at shutdown
+                raise
+
+    def _loop(self):
+        self._sync_wall()
+        # chunks of sim time between looks at the request queue (and pacing in real time)
+        chunk = max(1, int(round((0.002 if self.rtf > 0.0 else 0.02) / self.sim.dt)))
+        while not rospy.is_shutdown():
+            if self.paused:
+                self._drain(block=True)
+                continue
+            self._drain()
+            if self.paused:
+                continue
+            left = chunk
+            while left > 0:
+                left -= self._advance(left)
+            if self.rtf > 0.0:
+                ahead = (self.sim.t - self._sim0) / self.rtf - (time.monotonic() - self._wall0)
+                if ahead > 0.0:
+                    time.sleep(ahead)
+                elif ahead < -0.5:      # fell behind (load): do not try to catch up in a burst
+                    self._sync_wall()
+
+
+def _own_clock():
+    """The node is the clock: drop rospy's /clock loopback subscription (use_sim_time) and set
+    rospy's time directly when publishing, so rospy.Time.now() is sim time without the overhead."""
+    from rospy.impl import simtime
+    sub = getattr(simtime, "_clock_sub", None)
+    if sub is not None:
+        sub.unregister()
+        simtime._clock_sub = None
+        return True
+    return False
+
+
+def main():
+    rospy.init_node("agsim_sim", disable_signals=False)
+    try:
+        node = SimNode()
+    except Exception as e:  # noqa: BLE001 - report the configuration error and exit
+        rospy.logfatal("agsim sim: %s", e)
+        raise
+    try:
+        node.run()
+    finally:
+        node.sim.close()

@@ -1,0 +1,139 @@
+"""Command line: ``rosrun agsim_sim validate PLAN [options]``; exit 0 PASS, 1 FAIL, 2 unreadable input."""
+import argparse
+import os
+import sys
+
+import numpy as np
+
+USAGE_EPILOG = """\
+PLAN formats:
+  plan.yaml        a trajectory_msgs/JointTrajectory as `rostopic echo` prints it ('---' separated;
+                   the first message is checked); a FollowJointTrajectory goal is accepted too
+  plan.csv         header 'time,<9 joint names>' (any order; optional <joint>.velocity and
+                   <joint>.acceleration columns), one row per point, time in s from start
+  file.bag:/topic  the first JointTrajectory (or FollowJointTrajectoryActionGoal) on the topic
+obstacles (world frame, m; repeatable; optional @name):
+  box:x,y,z,sx,sy,sz   sphere:x,y,z,r   cylinder:x,y,z,r,length
+exit code: 0 PASS, 1 FAIL, 2 unreadable input or bad arguments
+"""
+
+
+def _floats(text, n, what):
+    try:
+        vals = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{what}: expected {n} comma-separated numbers, got {text!r}") from None
+    if len(vals) != n or not all(np.isfinite(vals)):
+        raise argparse.ArgumentTypeError(f"{what}: expected {n} finite comma-separated numbers, got {text!r}")
+    return vals
+
+
+def _workspace(text):
+    v = _floats(text, 6, "--workspace")
+    if v[0] > v[1] or v[2] > v[3] or v[4] > v[5]:
+        raise argparse.ArgumentTypeError("--workspace: each min must be <= its max (xmin,xmax,ymin,ymax,zmin,zmax)")
+    return v
+
+
+def _obstacle(text):
+    from agsim_sim.validate.collision import parse_obstacle
+    try:
+        return parse_obstacle(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+
+
+def build_parser():
+    ap = argparse.ArgumentParser(prog="validate", description="Check a joint plan before hardware: static checks "
+                                 "(limits, torques, collisions, workspace, timing) and a dynamic check in the "
+                                 "simulator; prints PASS or FAIL with the reasons.", epilog=USAGE_EPILOG,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("plan", nargs="?", help="plan file (.yaml, .csv, file.bag:/topic)")
+    ap.add_argument("--json", metavar="OUT", help="write the JSON report here ('-' for stdout)")
+    ap.add_argument("--plot", metavar="PNG", help="plot of the joints against their limits over time")
+    ap.add_argument("--image", metavar="PNG", help="image of the executed end-effector path (RViz offscreen when "
+                    "available, else a matplotlib 3D view)")
+    ap.add_argument("--ee-plot", metavar="PNG", help="matplotlib 3D view of the planned/executed EE path")
+    ap.add_argument("--no-dynamic", action="store_true", help="static checks only (no simulation)")
+    ap.add_argument("--dynamic-always", action="store_true", help="simulate even when a static check failed")
+    ap.add_argument("--workspace", type=_workspace, metavar="XMIN,XMAX,YMIN,YMAX,ZMIN,ZMAX",
+                    help="end-effector bounds in the world frame (m)")
+    ap.add_argument("--obstacle", type=_obstacle, action="append", default=[], metavar="SPEC",
+                    help="extra obstacle (see below); repeatable")
+    ap.add_argument("--start", metavar="Q1,...,Q9", help="current joint positions (the controller starts here)")
+    ap.add_argument("--max-jump", type=float, default=1.0, metavar="D",
+                    help="largest change of a joint between consecutive points, rad or m (0: off; default 1.0)")
+    ap.add_argument("--clearance", type=float, default=0.0, metavar="M", help="required clearance for collisions")
+    ap.add_argument("--dt", type=float, default=0.005, help="dense re-sampling period in s (default 0.005)")
+    ap.add_argument("-q", "--quiet", action="store_true", help="print only the verdict line")
+    ap.add_argument("--serve", action="store_true", help="run a ROS node offering the validate_trajectory service")
+    return ap
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else list(argv)
+    argv = [a for a in argv if ":=" not in a]  # ROS remappings and __name:=/__log:= (as rospy.myargv)
+    ap = build_parser()
+    a = ap.parse_args(argv)
+    if a.serve:
+        from agsim_sim.validate.service import serve
+        return serve()
+    if not a.plan:
+        ap.error("PLAN is required (or --serve)")
+    if a.dt <= 0 or not np.isfinite(a.dt):
+        ap.error("--dt must be > 0")
+    if a.max_jump < 0 or a.clearance < 0:
+        ap.error("--max-jump and --clearance must be >= 0")
+    from agsim_sim.validate.report import INVALID
+    from agsim_sim.validate.validator import Options, default_model, validate_file
+    model = default_model()
+    start = None
+    if a.start:
+        try:
+            start = _floats(a.start, model.n, "--start")
+        except argparse.ArgumentTypeError as e:
+            ap.error(str(e))
+    dynamic = False if a.no_dynamic else ("always" if a.dynamic_always else True)
+    opt = Options(dynamic=dynamic, workspace=a.workspace, obstacles=a.obstacle, start=start, max_jump=a.max_jump,
+                  clearance=a.clearance, dt=a.dt)
+    rep = validate_file(a.plan, model, opt)
+    if a.json:
+        text = rep.to_json()
+        if a.json == "-":
+            print(text)
+        else:
+            with open(a.json, "w", encoding="utf-8") as f:
+                f.write(text + "\n")
+    if rep.verdict == INVALID:
+        print(f"validate: {rep.reasons[0]}", file=sys.stderr)
+        if a.json != "-":
+            print(f"{rep.verdict}: {a.plan}")
+        return rep.exit_code
+    if a.plot:
+        from agsim_sim.validate.plot import plot_joints
+        plot_joints(rep, a.plot, model)
+    if a.ee_plot:
+        from agsim_sim.validate.plot import plot_ee_path
+        plot_ee_path(rep, a.ee_plot)
+    if a.image:
+        from agsim_sim.validate.image import ee_path_image
+        how = ee_path_image(rep, a.image, model)
+        rep.notes.append(f"end-effector image: {how}")
+    if a.json != "-":
+        print(rep.summary() if not a.quiet else f"{rep.verdict}: {a.plan}")
+        if not a.quiet:
+            for n in rep.notes:
+                print(f"  note: {n}")
+            if rep.dynamic and "tracking" in rep.dynamic:
+                tr = rep.dynamic["tracking"]
+                print(f"  simulated: EE tracking error max {tr['ee_max'] * 1000:.1f} mm, RMS "
+                      f"{tr['ee_rms'] * 1000:.1f} mm; worst joint "
+                      f"{max(tr['joint_max'], key=tr['joint_max'].get)} {max(tr['joint_max'].values()):.4g}")
+    for out in (a.json, a.plot, a.image, a.ee_plot):
+        if out and out != "-" and not os.path.isfile(out):
+            print(f"validate: could not write {out}", file=sys.stderr)
+    return rep.exit_code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,123 @@
+"""Dynamic check: execute the plan in the offline simulator (agsim_sim.execute) as fast as it runs,
+from a reset to the plan's first point (or the given start), and judge tracking, contacts, torque
+saturation and the controller's tolerances."""
+import time
+
+import numpy as np
+
+from agsim_sim.validate.collision import quiet_stdout
+from agsim_sim.validate.report import Violation
+
+
+def _tolerances(model):
+    """Path and goal position tolerances of the controller config (0 = not enforced), per joint."""
+    cons = (getattr(model, "config", None).controller or {}).get("constraints", {}) if hasattr(model, "config") else {}
+    path = np.array([float((cons.get(j) or {}).get("trajectory", 0.0)) for j in model.joint_names])
+    goal = np.array([float((cons.get(j) or {}).get("goal", 0.0)) for j in model.joint_names])
+    return path, goal, float(cons.get("goal_time", 0.0) or 0.0)
+
+
+def dynamic_check(rep, model, plan, opt):
+    """Run the simulation and add the dynamic results and violations to ``rep``."""
+    try:
+        from agsim_sim.execute import execute_trajectory
+    except ImportError as e:  # the simulator is not available
+        rep.notes.append(f"dynamic check not run: agsim_sim.execute unavailable ({e})")
+        return
+    names = model.joint_names
+    t0 = time.monotonic()
+    with quiet_stdout():
+        res = execute_trajectory(names, plan.times, plan.positions, plan.velocities, plan.accelerations,
+                                 start=None if opt.start is None else np.asarray(opt.start, dtype=float),
+                                 gravity=opt.gravity, dt=opt.sim_dt, settle_time=opt.settle_time, record_every=10)
+    wall = time.monotonic() - t0
+    # the simulator's columns are its controller's joint order; map to the model's
+    perm = [list(res.joint_names).index(j) for j in names]
+    t = np.asarray(res.t)
+    dyn = {"error_code": int(res.error_code), "error_string": res.error_string, "wall_seconds": round(wall, 3),
+           "sim_seconds": float(t[-1]) if t.size else 0.0, "records": int(t.size)}
+    rep.dynamic = dyn
+    if t.size == 0:
+        v = Violation("controller", f"controller: the simulator refused the plan ({res.error_code}): "
+                      f"{res.error_string}", None, None, None, float(res.error_code), 0.0, 1, "simulation")
+        rep.set_check("controller", "fail", error_code=res.error_code, error_string=res.error_string)
+        rep.fail([v], "controller")
+        return
+    q, q_des = np.asarray(res.q)[:, perm], np.asarray(res.q_des)[:, perm]
+    tau = np.asarray(res.tau)[:, perm]
+    sat = np.asarray(res.torque_saturated)[:, perm]
+    ee = np.asarray(res.ee)
+    ee_des = np.array([model.fk(x) for x in q_des])
+    err = q - q_des
+    e_max, e_rms = np.abs(err).max(axis=0), np.sqrt((err ** 2).mean(axis=0))
+    ee_err = np.linalg.norm(ee - ee_des, axis=1)
+    t_last = float(plan.times[-1] - min(plan.times[0], 0.0))
+    # the plan's own EE path (for the comparison of planned and executed paths)
+    dyn["tracking"] = {
+        "joint_max": dict(zip(names, e_max)), "joint_rms": dict(zip(names, e_rms)),
+        "ee_max": float(ee_err.max()), "ee_rms": float(np.sqrt((ee_err ** 2).mean())),
+        "final_joint_error": dict(zip(names, np.abs(q[-1] - plan.positions[-1]))),
+        "final_ee_error": float(np.linalg.norm(ee[-1] - model.fk(plan.positions[-1]))),
+    }
+    rep.sim = {"t": t, "q": q, "q_des": q_des, "ee": ee, "ee_des": ee_des, "tau": tau, "sat": sat}
+
+    # controller outcome (path/goal tolerances as the action would report them)
+    ok = res.error_code == 0
+    rep.set_check("controller", "pass" if ok else "fail", error_code=int(res.error_code),
+                  error_string=res.error_string)
+    if not ok:
+        rep.fail([Violation("controller", f"controller: the trajectory would end with {res.error_name} "
+                            f"({res.error_code}): {res.error_string}", None, float(getattr(res, "finished_at", np.nan)),
+                            None, float(res.error_code), 0.0, 1, "simulation")], "controller")
+
+    # tracking against the configured path tolerance during the plan, goal tolerance at the end
+    path_tol, goal_tol, _ = _tolerances(model)
+    viols = []
+    during = t <= t_last + 1e-9
+    for j, jn in enumerate(names):
+        if path_tol[j] > 0:
+            bad = during & (np.abs(err[:, j]) > path_tol[j])
+            if bad.any():
+                k = int(np.argmax(bad))
+                viols.append(Violation("tracking", f"tracking: {jn} error {abs(err[k, j]):.4g} exceeds the path "
+                                       f"tolerance {path_tol[j]:g} at t={t[k]:.3f} s (max {e_max[j]:.4g}, "
+                                       f"RMS {e_rms[j]:.4g})", jn, float(t[k]), None, float(err[k, j]),
+                                       float(path_tol[j]), int(bad.sum()), "simulation"))
+        if ok and goal_tol[j] > 0:
+            fe = abs(q[-1, j] - plan.positions[-1, j])
+            if fe > goal_tol[j]:
+                viols.append(Violation("tracking", f"tracking: {jn} ends {fe:.4g} from the last point, over the goal "
+                                       f"tolerance {goal_tol[j]:g}", jn, float(t[-1]), plan.n_points - 1, float(fe),
+                                       float(goal_tol[j]), 1, "simulation"))
+    rep.set_check("tracking", "fail" if viols else "pass", joint_max=e_max, joint_rms=e_rms,
+                  ee_max=float(ee_err.max()), path_tolerance=path_tol, goal_tolerance=goal_tol)
+    rep.fail(viols, "tracking")
+
+    # contacts
+    viols, seen = [], {}
+    for ct, a, b, depth in res.contacts:
+        key = (a, b)
+        if key not in seen:
+            seen[key] = [ct, depth, 0]
+        seen[key][1] = max(seen[key][1], depth)
+        seen[key][2] += 1
+    for (a, b), (ct, depth, count) in seen.items():
+        viols.append(Violation("contact", f"contact: {a} touched {b} in simulation at t={ct:.3f} s "
+                               f"(max depth {depth * 1000:.1f} mm, {count} steps)", f"{a}/{b}", float(ct), None,
+                               float(depth), 0.0, int(count), "simulation"))
+    dyn["contacts"] = [{"link_a": a, "link_b": b, "t": v[0], "max_depth": v[1], "steps": v[2]}
+                       for (a, b), v in seen.items()]
+    rep.set_check("contact", "fail" if viols else "pass", count=len(res.contacts))
+    rep.fail(viols, "contact")
+
+    # torque saturation
+    viols = []
+    for j, jn in enumerate(names):
+        if sat[:, j].any():
+            k = int(np.argmax(sat[:, j]))
+            viols.append(Violation("saturation", f"saturation: {jn} effort saturated at {model.effort_limit[j]:g} "
+                                   f"at t={t[k]:.3f} s ({int(sat[:, j].sum())} records)", jn, float(t[k]), None,
+                                   float(tau[k, j]), float(model.effort_limit[j]), int(sat[:, j].sum()), "simulation"))
+    dyn["saturated_joints"] = [v.joint for v in viols]
+    rep.set_check("saturation", "fail" if viols else "pass", max_abs_effort=np.abs(tau).max(axis=0))
+    rep.fail(viols, "saturation")

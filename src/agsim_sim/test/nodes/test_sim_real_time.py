@@ -1,0 +1,82 @@
+#!/usr/bin/env python3
+"""rostest: real_time_factor 1.0 keeps sim time within 5% of wall time over 5 s; pause, step, unpause.
+
+Uses wall time (time.monotonic) for the measurement: rospy time here is sim time.
+"""
+import os
+import sys
+import threading
+import time
+import unittest
+
+import rospy
+import rostest
+from rosgraph_msgs.msg import Clock
+from std_srvs.srv import Empty
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import sim_test_util as u  # noqa: E402
+
+from agsim_sim.srv import StepSimulation  # noqa: E402
+
+
+class TestRealTime(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node("test_sim_real_time")
+        cls.lock = threading.Lock()
+        cls.clock = None
+        rospy.Subscriber("/clock", Clock, cls._on_clock, queue_size=1)
+        for s in ("/sim/pause", "/sim/unpause", "/sim/step"):
+            rospy.wait_for_service(s, 30.0)
+        cls.pause = rospy.ServiceProxy("/sim/pause", Empty)
+        cls.unpause = rospy.ServiceProxy("/sim/unpause", Empty)
+        cls.step = rospy.ServiceProxy("/sim/step", StepSimulation)
+        deadline = time.monotonic() + 30.0
+        while cls.clock is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+
+    @classmethod
+    def _on_clock(cls, msg):
+        with cls.lock:
+            cls.clock = (time.monotonic(), msg.clock.to_sec())
+
+    def sample(self):
+        with self.lock:
+            return self.clock
+
+    def test_1_real_time_factor_one(self):
+        # a trajectory running meanwhile: the controller is busy
+        client = u.SimClient()
+        q1 = u.START.copy()
+        q1[0] = 1.5
+        client.client.send_goal(u.goal_msg(u.min_jerk_msg(u.START, q1, 6.0)))
+        time.sleep(0.5)
+        w0, s0 = self.sample()
+        time.sleep(5.0)
+        w1, s1 = self.sample()
+        ratio = (s1 - s0) / (w1 - w0)
+        rospy.loginfo("real_time_factor 1.0: %.3f s sim in %.3f s wall (ratio %.4f)", s1 - s0, w1 - w0, ratio)
+        self.assertLess(abs(ratio - 1.0), 0.05, f"sim/wall ratio {ratio:.4f}")
+
+    def test_2_pause_step_unpause(self):
+        self.pause()
+        time.sleep(0.3)
+        _, s0 = self.sample()
+        time.sleep(0.5)
+        _, s1 = self.sample()
+        self.assertEqual(s0, s1, "sim time advanced while paused")
+        r = self.step(steps=250)
+        self.assertTrue(r.success, r.message)
+        self.assertAlmostEqual(r.sim_time.to_sec() - s1, 0.25, places=6)
+        self.unpause()
+        time.sleep(0.5)
+        _, s2 = self.sample()
+        self.assertGreater(s2, r.sim_time.to_sec() + 0.2)
+        r = self.step(steps=10)
+        self.assertFalse(r.success)
+        self.assertIn("pause", r.message)
+
+
+if __name__ == "__main__":
+    rostest.rosrun("agsim_sim", "test_sim_real_time", TestRealTime)

@@ -1,0 +1,131 @@
+"""Sampling (closed-form spline values, boundary conditions), building and validation messages."""
+import math
+
+import numpy as np
+import pytest
+
+from agsim_sim import trajectory as tj
+from agsim_sim.trajectory import JointTrajectory, Limits, Segment, Trajectory, TrajectoryError, TrajectoryPoint
+
+NAMES = ["a", "b"]
+LIM = Limits(np.array([-1.0, -2.0]), np.array([1.0, 2.0]), np.array([1.0, 2.0]))
+
+
+def seg(t0, s0, t1, s1):
+    return Segment.between(t0, tuple(None if x is None else np.asarray(x, float) for x in s0), t1,
+                           tuple(None if x is None else np.asarray(x, float) for x in s1))
+
+
+def test_linear_segment():
+    s = seg(1.0, ([0.0, 1.0], None, None), 3.0, ([1.0, -1.0], None, None))
+    p, v, a = s.sample(2.0)
+    np.testing.assert_allclose(p, [0.5, 0.0])
+    np.testing.assert_allclose(v, [0.5, -1.0])
+    np.testing.assert_allclose(a, [0.0, 0.0])
+
+
+def test_cubic_segment_boundaries_and_midpoint():
+    p0, p1, v0, v1, T = 0.2, 1.0, 0.5, -0.3, 2.0
+    s = seg(0.0, ([p0], [v0], None), T, ([p1], [v1], None))
+    p, v, _ = s.sample(0.0)
+    assert p[0] == pytest.approx(p0) and v[0] == pytest.approx(v0)
+    p, v, _ = s.sample(T - 1e-9)
+    assert p[0] == pytest.approx(p1, abs=1e-8) and v[0] == pytest.approx(v1, abs=1e-7)
+    # Hermite midpoint: (p0 + p1)/2 + T (v0 - v1)/8
+    p, _, _ = s.sample(T / 2)
+    assert p[0] == pytest.approx((p0 + p1) / 2 + T * (v0 - v1) / 8)
+
+
+def test_quintic_segment_boundaries():
+    p0, v0, a0, p1, v1, a1, T = 0.1, 0.2, -1.0, 0.7, -0.4, 0.5, 1.5
+    s = seg(2.0, ([p0], [v0], [a0]), 2.0 + T, ([p1], [v1], [a1]))
+    p, v, a = s.sample(2.0)
+    np.testing.assert_allclose([p[0], v[0], a[0]], [p0, v0, a0], atol=1e-12)
+    p, v, a = s.sample(2.0 + T - 1e-9)
+    np.testing.assert_allclose([p[0], v[0], a[0]], [p1, v1, a1], atol=1e-6)
+
+
+def test_quintic_rest_to_rest_is_min_jerk():
+    s = seg(0.0, ([0.0], [0.0], [0.0]), 2.0, ([1.0], [0.0], [0.0]))
+    for t in (0.3, 1.0, 1.7):
+        x = t / 2.0
+        assert s.sample(t)[0][0] == pytest.approx(10 * x**3 - 15 * x**4 + 6 * x**5)
+
+
+def test_outside_span_zero_velocity():
+    s = seg(1.0, ([0.0], [1.0], None), 2.0, ([1.0], [1.0], None))
+    p, v, a = s.sample(0.5)
+    assert p[0] == 0.0 and v[0] == 0.0 and a[0] == 0.0
+    p, v, a = s.sample(5.0)
+    assert p[0] == pytest.approx(1.0) and v[0] == 0.0
+
+
+def pts(*rows):
+    return [TrajectoryPoint(*r) for r in rows]
+
+
+def test_reorder_by_name():
+    t = JointTrajectory(["b", "a"], pts((1.0, [0.5, 0.25], [0.1, 0.2])))
+    perm, out = tj.validate(t, NAMES, LIM)
+    np.testing.assert_allclose(out[0][1], [0.25, 0.5])
+    np.testing.assert_allclose(out[0][2], [0.2, 0.1])
+
+
+@pytest.mark.parametrize("names, points, code, words", [
+    (["a", "c"], pts((1.0, [0, 0])), tj.INVALID_JOINTS, "unknown joint 'c'"),
+    (["a", "a"], pts((1.0, [0, 0])), tj.INVALID_JOINTS, "duplicate joint 'a'"),
+    (["a"], pts((1.0, [0])), tj.INVALID_JOINTS, "missing joint(s) b"),
+    (NAMES, pts((1.0, [0.0])), tj.INVALID_GOAL, "points[0].positions has 1 values, expected 2"),
+    (NAMES, pts((1.0, [0, 0], [0.0])), tj.INVALID_GOAL, "points[0].velocities has 1 values"),
+    (NAMES, pts((1.0, [0, math.nan])), tj.INVALID_GOAL, "points[0].positions[1] (b) is nan"),
+    (NAMES, pts((1.0, [0, 0], [math.inf, 0])), tj.INVALID_GOAL, "points[0].velocities[0] (a) is inf"),
+    (NAMES, pts((1.0, [0, 0]), (1.0, [0, 0])), tj.INVALID_GOAL, "points[1].time_from_start (1.0 s) is not after"),
+    (NAMES, pts((1.0, [0, 0]), (0.5, [0, 0])), tj.INVALID_GOAL, "strictly increasing"),
+    (NAMES, pts((math.nan, [0, 0])), tj.INVALID_GOAL, "points[0].time_from_start is nan"),
+    (NAMES, pts((1.0, [1.5, 0])), tj.INVALID_GOAL, "a = 1.5 is outside its limits [-1, 1]"),
+    (NAMES, pts((1.0, [0, 0], [0, 2.5])), tj.INVALID_GOAL, "b = 2.5 exceeds its velocity limit 2"),
+])
+def test_validation_messages(names, points, code, words):
+    with pytest.raises(TrajectoryError) as e:
+        tj.validate(JointTrajectory(names, points), NAMES, LIM)
+    assert e.value.code == code
+    assert words in e.value.message
+
+
+def valid(t):
+    return tj.validate(t, NAMES, LIM)[1]
+
+
+def test_build_bridges_from_current_desired_state():
+    cur = Trajectory.hold(0.0, np.array([0.0, 0.0]))
+    t1 = JointTrajectory(NAMES, pts((2.0, [1.0, 1.0], [0.0, 0.0], [0.0, 0.0])))
+    traj, bridge_t, end, dropped = tj.build(cur, 0.0, valid(t1), 0.0)
+    assert (bridge_t, end, dropped) == (0.0, 2.0, 0)
+    # bridge is quintic from rest at 0 to rest at 1 over 2 s: midpoint 0.5 with max velocity 15/16
+    p, v, _ = traj.sample(1.0)
+    np.testing.assert_allclose(p, [0.5, 0.5])
+    np.testing.assert_allclose(v, [15.0 / 16.0, 15.0 / 16.0])
+    # a new trajectory at t = 1 starts from the current desired state (continuous position, velocity)
+    t2 = JointTrajectory(NAMES, pts((1.0, [0.0, 0.0], [0.0, 0.0], [0.0, 0.0])))
+    new, bridge_t, end, _ = tj.build(traj, 1.0, valid(t2), 0.0)
+    assert bridge_t == 1.0 and end == 2.0
+    p, v, _ = new.sample(1.0)
+    np.testing.assert_allclose(p, [0.5, 0.5])
+    np.testing.assert_allclose(v, [15.0 / 16.0] * 2)
+
+
+def test_future_stamp_keeps_current_until_start_and_past_points_dropped():
+    cur = Trajectory.hold(0.0, np.array([0.2, 0.2]))
+    t = JointTrajectory(NAMES, pts((0.5, [0.0, 0.0]), (1.0, [1.0, 1.0])), stamp=3.0)
+    traj, bridge_t, end, dropped = tj.build(cur, 1.0, valid(t), t.stamp)
+    assert bridge_t == 3.0 and end == 4.0 and dropped == 0
+    np.testing.assert_allclose(traj.sample(2.0)[0], [0.2, 0.2])   # still holding
+    np.testing.assert_allclose(traj.sample(3.5)[0], [0.0, 0.0])   # first point reached
+    np.testing.assert_allclose(traj.sample(4.5)[0], [1.0, 1.0])   # holds the last point
+    # stamp in the past: points before now are dropped
+    t = JointTrajectory(NAMES, pts((0.5, [0.0, 0.0]), (2.0, [1.0, 1.0])), stamp=0.5)
+    traj, bridge_t, end, dropped = tj.build(cur, 1.5, valid(t), t.stamp)
+    assert dropped == 1 and bridge_t == 1.5 and end == 2.5
+    with pytest.raises(TrajectoryError) as e:
+        tj.build(cur, 10.0, valid(t), t.stamp)
+    assert e.value.code == tj.OLD_HEADER_TIMESTAMP and "in the past" in e.value.message
