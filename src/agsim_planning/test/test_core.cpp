@@ -56,7 +56,7 @@ TEST_F(Fixture, ModelJointsAndLimits)
   EXPECT_EQ(model->jointNames(), kJoints);
   EXPECT_DOUBLE_EQ(model->limits()[0].lower, 0.25);
   EXPECT_DOUBLE_EQ(model->limits()[0].upper, 3.0);
-  EXPECT_DOUBLE_EQ(model->limits()[0].max_acceleration, 2.0);
+  EXPECT_DOUBLE_EQ(model->limits()[0].max_acceleration, 1.0);  // joint_limits.yaml
   EXPECT_DOUBLE_EQ(model->limits()[8].max_velocity, 6.9813);
   EXPECT_TRUE(model->limits()[0].prismatic);
   EXPECT_FALSE(model->limits()[2].prismatic);
@@ -237,7 +237,7 @@ TEST_F(Fixture, CartesianEllipseKeepsOrientation)
     EXPECT_LT(KDL::diff(R0, model->eeFrame(q).M).Norm(), 2e-3);
   }
   EXPECT_TRUE(planner->checkPathDense(r.path));
-  EXPECT_LT(r.trajectory.duration(), 8.0);  // the gantry's 1 m/s and 2 m/s^2 allow ~4-5 s
+  EXPECT_LT(r.trajectory.duration(), 8.0);  // the gantry's 1 m/s and 1 m/s^2 allow ~5-6 s
   EXPECT_NEAR(r.ee_path_length, 2.785 * r.fraction, 0.02);  // ellipse perimeter ~2.785 m
 }
 

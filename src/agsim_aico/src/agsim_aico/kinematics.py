@@ -8,14 +8,7 @@ ChainFkSolverPos_recursive / ChainJntToJacSolver (checked in the tests).
 import numpy as np
 import PyKDL as kdl
 
-
-def _frame(f):
-    T = np.eye(4)
-    for i in range(3):
-        for k in range(3):
-            T[i, k] = f.M[i, k]
-        T[i, 3] = f.p[i]
-    return T
+from agsim_description.model import frame_to_matrix as _frame
 
 
 def _cross(a, b):

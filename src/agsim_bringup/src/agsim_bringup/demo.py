@@ -61,6 +61,7 @@ class Demo:
         self.procs = {}
         self.aico_srv = {}
         self.unicycle = None
+        self.selected = []
 
     # ------------------------------------------------------------------ helpers
     def log(self, msg):
@@ -589,7 +590,7 @@ class Demo:
 
     # ------------------------------------------------------------------ main
     def run(self):
-        selected = X.select(X.arm_experiments(), self.a.only, self.a.quick)
+        selected = self.selected = X.select(X.arm_experiments(), self.a.only, self.a.quick)
         self.first_kind = view_of(selected[0]) if selected else "side"
         try:
             self.bringup()
@@ -658,12 +659,22 @@ def main(argv=None):
     def on_signal(signum, _frame):
         raise KeyboardInterrupt(f"signal {signum}")
 
-    signal.signal(signal.SIGTERM, on_signal)
+    for sig in (signal.SIGTERM, signal.SIGINT, signal.SIGHUP):   # also when started with SIGINT ignored (&)
+        signal.signal(sig, on_signal)
     demo = Demo(a)
     try:
         return demo.run()
     except KeyboardInterrupt as e:
         print(f"[demo] interrupted ({e or 'Ctrl-C'}); stopping every process", file=sys.stderr, flush=True)
+        for sig in (signal.SIGTERM, signal.SIGINT, signal.SIGHUP):
+            signal.signal(sig, signal.SIG_IGN)   # let the clean-up finish
+        demo.group.close()
+        try:
+            if demo.selected:
+                paths = build_report(demo, demo.selected, time.time() - demo.t0, fatal=f"interrupted ({e})")
+                print(f"[demo] partial report: {paths['md']}", file=sys.stderr, flush=True)
+        except Exception as err:   # noqa: BLE001
+            print(f"[demo] no partial report: {err}", file=sys.stderr)
         return 130
     finally:
         demo.group.close()

@@ -130,19 +130,29 @@ def reference_vs_tracked(path, run, reference, ref_t, title):
     return _save(fig, path)
 
 
-def tracking_errors(path, runs, reference, ref_t, title):
-    """Per-axis tracking error (mm) against the reference's time (Fig. 34); runs: (label, t, ee, style)."""
+def tracking_errors(path, runs, reference, ref_t, title, nearest=True):
+    """Per-axis tracking error (mm) (Fig. 34); runs: (label, t, ee, style) with t on the reference's clock.
+
+    ``nearest``: error to the nearest reference point (timing-free, fair to a planner with its own
+    timing), plotted against the run's time; else the error at the reference's times.
+    """
     fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
     for label, t, ee, st in runs:
-        p = metrics.interp_at(t, ee, np.clip(ref_t, t[0], t[-1]))
-        e = 1e3 * (p - reference)
+        keep = t <= ref_t[-1] + 1e-9
+        if nearest:
+            e = 1e3 * metrics.nearest_path_error(ee[keep], reference)["err"]
+            tt = t[keep]
+        else:
+            e = 1e3 * (metrics.interp_at(t, ee, np.clip(ref_t, t[0], t[-1])) - reference)
+            tt = ref_t
         for k in range(3):
-            axes[k].plot(ref_t, e[:, k], label=label, **st)
+            axes[k].plot(tt, e[:, k], label=label, **st)
     for k, axis in enumerate("xyz"):
         axes[k].set_ylabel(f"{axis} error (mm)")
         axes[k].grid(alpha=0.3)
     axes[0].legend(fontsize=8)
-    axes[-1].set_xlabel("t (s)")
+    note = " (error to the nearest reference point)" if nearest else ""
+    axes[-1].set_xlabel("t (s), on the reference's clock" + note)
     fig.suptitle(title)
     return _save(fig, path)
 

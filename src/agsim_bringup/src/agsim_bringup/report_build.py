@@ -203,7 +203,7 @@ def build_report(demo, selected, total, fatal=None):
           f"total run time **{total:.1f} s** ({total / 60:.1f} min). Experiments: "
           + ", ".join(str(e.number) for e in selected) + (" (--quick)" if demo.a.quick else "") + ".")
     if fatal:
-        doc.p(f"**Bring-up failed:** {fatal}")
+        doc.p(f"**Did not finish:** {fatal}")
     doc.h(2, "Headline: thesis claims beside the measured results")
     doc.table(["experiment", "thesis claim", "measured here", "verdict"], rows)
     doc.p("Final errors are the distance of the end effector (origin of `xystagelink_t`, KDL FK of the joint "

@@ -202,7 +202,9 @@ class SimClient:
                 on_active()
                 called = True
             if st in done and st != GoalStatus.LOST:
-                return st, self.client.get_result(), time.time() - t0
+                result = self.client.get_result()
+                self.client.stop_tracking_goal()   # no transition callbacks of this goal during the next one
+                return st, result, time.time() - t0
             time.sleep(0.05)
         self.client.cancel_goal()
         return None, None, time.time() - t0

@@ -10,6 +10,7 @@
   VELOCITY_CONTROL force 0, then TORQUE_CONTROL is sent every step, clamped to the URDF efforts.
 """
 import contextlib
+import ctypes
 import os
 import sys
 
@@ -22,20 +23,24 @@ TANK = "tank"
 
 
 @contextlib.contextmanager
-def _quiet_stdout():
+def quiet_stdout():
     """Silence C-level stdout (pybullet's importer warnings) for the duration of the block."""
     try:
-        sys.stdout.flush()
         fd = sys.stdout.fileno()
     except (AttributeError, OSError, ValueError):
         yield
         return
+    sys.stdout.flush()
     saved = os.dup(fd)
     try:
         with open(os.devnull, "w") as null:
             os.dup2(null.fileno(), fd)
             yield
     finally:
+        try:
+            ctypes.CDLL(None).fflush(None)  # C stdio buffers still hold pybullet's text
+        except (OSError, AttributeError):
+            pass
         os.dup2(saved, fd)
         os.close(saved)
 
@@ -51,7 +56,7 @@ class Physics:
         self.g = float(g)
         pb.setPhysicsEngineParameter(fixedTimeStep=self.dt, physicsClientId=c)
         flags = pb.URDF_USE_INERTIA_FROM_FILE | pb.URDF_USE_SELF_COLLISION
-        with _quiet_stdout():   # pybullet prints "No inertial data" for the massless world/tank links
+        with quiet_stdout():   # pybullet prints "No inertial data" for the massless world/tank links
             self.body = pb.loadURDF(urdf or _default_urdf(), useFixedBase=True, flags=flags, physicsClientId=c)
         b = self.body
         self.link_names = {-1: pb.getBodyInfo(b, physicsClientId=c)[0].decode()}

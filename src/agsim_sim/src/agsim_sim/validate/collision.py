@@ -1,14 +1,14 @@
 """Collision queries on the URDF in a private pybullet DIRECT client (robot vs tank, self, obstacles)."""
 import contextlib
-import ctypes
 import itertools
 import os
-import sys
 import threading
 from dataclasses import dataclass
 from typing import Tuple
 
 import numpy as np
+
+from agsim_sim.physics import quiet_stdout as _quiet_fd1
 
 
 @dataclass
@@ -56,28 +56,6 @@ def quiet_stdout():
     with _STDOUT_LOCK:
         with _quiet_fd1():
             yield
-
-
-@contextlib.contextmanager
-def _quiet_fd1():
-    try:
-        fd = sys.stdout.fileno()
-    except (AttributeError, OSError, ValueError):
-        yield
-        return
-    sys.stdout.flush()
-    saved = os.dup(fd)
-    try:
-        with open(os.devnull, "w") as null:
-            os.dup2(null.fileno(), fd)
-            yield
-    finally:
-        try:
-            ctypes.CDLL(None).fflush(None)  # C stdio buffers still hold pybullet's text
-        except (OSError, AttributeError):
-            pass
-        os.dup2(saved, fd)
-        os.close(saved)
 
 
 class CollisionChecker:
