@@ -19,8 +19,11 @@ TANK_LO, TANK_HI = np.array([-0.985, -2.852, 0.0]), np.array([4.015, -1.250, 1.2
 #: joint-limit task margin (m or rad) for tracking: the penalty starts this far inside the limits. The
 #: thesis start has joint_s at its upper limit (3.1415) and the gantry x at its lower one: without a
 #: margin the clamped x_hat sits on the limit and sinusoid tracking stalls (11 cm error), with it the
-#: error is 8 mm (the first steps move joint_s 0.1 rad off its limit). Reaching needs no margin.
+#: error is 8 mm. Reaching needs no margin.
 TRACKING_JOINT_LIMIT_MARGIN = 0.1
+#: the margin's precision ramps in over this many seconds (quadratically from 0): at full precision
+#: from t = 1 the plan would move joint_s and the gantry 0.1 off their limits in one step (~1 m/s)
+JOINT_LIMIT_MARGIN_RAMP = 2.0
 
 
 def _common(robot, q0, T, h, H, Q, batched, joint_limit_precision, tank_eps, margin=0.0):
@@ -29,7 +32,11 @@ def _common(robot, q0, T, h, H, Q, batched, joint_limit_precision, tank_eps, mar
     prob = Problem(model, q0, T)
     ee = EndEffectorPosition(robot, batched=batched)
     if joint_limit_precision:
-        prob.add(JointLimits(robot.lower, robot.upper, margin), np.zeros(robot.n), joint_limit_precision)
+        rho = joint_limit_precision
+        if margin > 0:
+            ramp = max(1.0, JOINT_LIMIT_MARGIN_RAMP / h)
+            rho = joint_limit_precision * np.clip(np.arange(T + 1) / ramp, 0.0, 1.0) ** 2
+        prob.add(JointLimits(robot.lower, robot.upper, margin), np.zeros(robot.n), rho)
     if tank_eps is not None:
         prob.add(TankCollision(robot, TANK_LO, TANK_HI, tank_eps), [0.0], 1e5)
     prob.constrain("velocity_limit", lambda X: velocity_violation(model, X), tol=1e-9, hard=False)
@@ -64,15 +71,22 @@ def tracking_problem(robot, reference, h=H_STEP_DEFAULT, H=None, rho=1e4, q0=Non
     return prob
 
 
-def sinusoid_reference(start, T=T_DEFAULT, length=1.5, amplitude=0.15, periods=1.5):
+def min_jerk_time_law(T):
+    """s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5 at tau = t / T: 0 -> 1 with zero speed and acceleration at both ends."""
+    tau = np.linspace(0.0, 1.0, T + 1)
+    return tau ** 3 * (10.0 - 15.0 * tau + 6.0 * tau ** 2)
+
+
+def sinusoid_reference(start, T=T_DEFAULT, length=1.5, amplitude=0.15, periods=1.5, ease=True):
     """Sinusoidal reference (defined here; the thesis gives none) above the tank.
 
     Starts at the end-effector start position p0 and runs ``length`` m in +x while z oscillates:
-    p(s) = p0 + [length s, 0, amplitude sin(2 pi periods s)], s = t / T. With p0 = (0.987, -2.110, 1.558)
+    p(s) = p0 + [length s, 0, amplitude sin(2 pi periods s)]. With p0 = (0.987, -2.110, 1.558)
     it spans x 0.99..2.49 m, z 1.41..1.71 m: over the tank (x -0.985..4.015, y -2.852..-1.250) and
-    >= 0.12 m above its top (z 1.286).
+    >= 0.12 m above its top (z 1.286). ``ease``: s follows the minimum-jerk time law, so the reference
+    starts and ends at rest (a real robot cannot jump to 0.2 m/s at t = 0); else s = t / T.
     """
-    s = np.linspace(0.0, 1.0, T + 1)[:, None]
+    s = (min_jerk_time_law(T) if ease else np.linspace(0.0, 1.0, T + 1))[:, None]
     p0 = np.asarray(start, float)
     return p0 + np.hstack([length * s, 0 * s, amplitude * np.sin(2 * np.pi * periods * s)])
 
