@@ -1,6 +1,6 @@
 """The thesis' arm-gantry experiments (Ch. V, facts sheet 1-6) as data: problem, planners, figures, claims.
 
-References that the thesis does not give (sinusoid, ellipse) are defined here, starting at the start
+References that the thesis does not give (sinusoid, ellipse) are agsim_aico.arm's, starting at the start
 configuration's end effector so that t = 0 is on the reference.
 """
 from dataclasses import dataclass, field
@@ -16,36 +16,6 @@ H_NONUNIFORM = (10.0, 5.0, 1, 1, 1, 1, 1, 1, 1)
 # reaching: T steps of h seconds; tracking: T steps of h seconds
 REACH_T, REACH_H = 100, 0.1
 TRACK_T, TRACK_H = 100, 0.1
-SINE_LENGTH, SINE_AMPLITUDE, SINE_PERIODS = 1.2, 0.15, 1.0
-ELLIPSE_A, ELLIPSE_B = 0.40, 0.20
-
-
-def sine_reference(T=TRACK_T, start=START_EE, length=SINE_LENGTH, amplitude=SINE_AMPLITUDE,
-                   periods=SINE_PERIODS):
-    """(T+1, 3), horizontal: x advances by ``length`` while y = y0 + A sin(2 pi periods s), s = t / T; z constant.
-
-    Horizontal, in the plane of the end effector's start height: the start configuration has joint_u
-    near its limit and the x gantry at its lower limit, so the references keep z and x >= x0.
-    """
-    s = np.linspace(0.0, 1.0, T + 1)
-    ref = np.tile(np.asarray(start, float), (T + 1, 1))
-    ref[:, 0] += length * s
-    ref[:, 1] += amplitude * np.sin(2 * np.pi * periods * s)
-    return ref
-
-
-def ellipse_reference(T=TRACK_T, start=START_EE, a=ELLIPSE_A, b=ELLIPSE_B):
-    """(T+1, 3): one turn of a horizontal ellipse (semi-axes a along x, b along y) through the start point.
-
-    Centre = start + (a, 0, 0); the point starts at the -x vertex, turns counter-clockwise seen from
-    above and is back at the start at t = T.
-    """
-    s = np.linspace(0.0, 1.0, T + 1)
-    c = np.asarray(start, float) + np.array([a, 0.0, 0.0])
-    ref = np.tile(c, (T + 1, 1))
-    ref[:, 0] -= a * np.cos(2 * np.pi * s)
-    ref[:, 1] -= b * np.sin(2 * np.pi * s)
-    return ref
 
 
 @dataclass
@@ -94,16 +64,11 @@ class ArmExperiment:
 
 
 def references():
-    """(sine, ellipse, description, source): agsim_aico's references where it defines them, else this module's."""
-    try:
-        from agsim_aico import arm as aarm
-        sine = np.asarray(aarm.sinusoid_reference(START_EE, TRACK_T), float)
-        ellipse = np.asarray(aarm.ellipse_reference(START_EE, TRACK_T), float)
-        return sine, ellipse, {4: _describe(sine, "sinusoid"), 5: _describe(ellipse, "ellipse")}, "agsim_aico.arm"
-    except (ImportError, AttributeError, TypeError):
-        sine, ellipse = sine_reference(), ellipse_reference()
-        return sine, ellipse, {4: _describe(sine, "sinusoid"), 5: _describe(ellipse, "ellipse")}, \
-            "agsim_bringup.experiments"
+    """(sine, ellipse, description, source): the references of agsim_aico.arm (one definition for all)."""
+    from agsim_aico import arm as aarm
+    sine = np.asarray(aarm.sinusoid_reference(START_EE, TRACK_T), float)
+    ellipse = np.asarray(aarm.ellipse_reference(START_EE, TRACK_T), float)
+    return sine, ellipse, {4: _describe(sine, "sinusoid"), 5: _describe(ellipse, "ellipse")}, "agsim_aico.arm"
 
 
 def _describe(ref, shape):

@@ -15,13 +15,14 @@ from agsim_bringup.report_build import headline, metric_rows
 
 
 def test_references_start_at_the_start_end_effector():
-    for ref in (X.sine_reference(), X.ellipse_reference()):
+    sine, e, _, source = X.references()
+    assert source == "agsim_aico.arm"
+    for ref in (sine, e):
         assert ref.shape == (X.TRACK_T + 1, 3)
-        assert np.allclose(ref[0], X.START_EE)
-    e = X.ellipse_reference()
-    assert np.allclose(e[-1], X.START_EE)                       # a closed curve
-    assert np.isclose(e[:, 0].max() - e[:, 0].min(), 2 * X.ELLIPSE_A, atol=1e-3)
-    assert np.isclose(e[:, 1].max() - e[:, 1].min(), 2 * X.ELLIPSE_B, atol=1e-3)
+        assert np.allclose(ref[0], X.START_EE, atol=1e-4)
+    assert np.allclose(e[-1], X.START_EE, atol=1e-4)            # a closed curve
+    assert np.isclose(e[:, 0].max() - e[:, 0].min(), 2 * 0.6, atol=1e-3)    # agsim_aico's 0.6 x 0.25 m
+    assert np.isclose(e[:, 1].max() - e[:, 1].min(), 2 * 0.25, atol=1e-3)
     assert np.all(e[:, 0] >= X.START_EE[0] - 1e-9)              # the x gantry starts at its lower limit
     assert np.all((e[:, 1] > -2.852 + 0.3) & (e[:, 1] < -1.25 - 0.3))   # well inside the tank's width
 
