@@ -130,7 +130,7 @@ class SimNode:
         ]
         self.add_extra_interfaces()
         self.action.start()
-        self._publish(force=True)
+        self._publish()
         rospy.loginfo("agsim sim: %d joints, dt %.4f s, gravity %s, real_time_factor %s, controller /%s",
                       len(self.names), dt, "on" if gravity else "off", self.rtf or "as fast as possible", self.ns)
 
@@ -279,7 +279,7 @@ class SimNode:
 
         def job():
             self.sim.reset(q)
-            self._publish(force=True)
+            self._publish()
         self.call(job)
         return ResetJointsResponse(True, "reset to " + ", ".join(f"{v:.4g}" for v in q))
 
@@ -306,7 +306,10 @@ class SimNode:
         return q
 
     def _srv_pause(self, _req):
-        self.call(lambda: setattr(self, "paused", True))
+        def job():
+            self.paused = True
+            self._publish()     # /clock is rate-limited: publish the time the simulation stops at
+        self.call(job)
         return EmptyResponse()
 
     def _srv_unpause(self, _req):
@@ -323,7 +326,7 @@ class SimNode:
             left = int(req.steps)
             while left > 0:
                 left -= self._advance(left)
-            self._publish(force=True)
+            self._publish()
             return True, f"stepped {req.steps} step(s)"
         ok, msg = self.call(job, timeout=max(10.0, req.steps * 0.01))
         return StepSimulationResponse(ok, msg, rospy.Time.from_sec(self.sim.t))
@@ -361,7 +364,7 @@ class SimNode:
             _set_rostime(now)
         self.pub_clock.publish(self._clock)
 
-    def _publish(self, force=False):
+    def _publish(self):
         self._publish_clock()
         self._publish_joint_states()
         self._publish_state()
