@@ -24,7 +24,7 @@ class Xvfb:
         rfd, wfd = os.pipe()
         try:
             proc = group.start(["Xvfb", "-displayfd", str(wfd), "-screen", "0", f"{width}x{height}x24",
-                                "-nolisten", "tcp"], name="Xvfb", pass_fds=(wfd,))
+                                "-nolisten", "tcp", "-noreset"], name="Xvfb", pass_fds=(wfd,))
             os.close(wfd)
             with os.fdopen(rfd) as f:
                 number = f.readline().strip()
