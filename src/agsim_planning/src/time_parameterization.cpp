@@ -33,10 +33,63 @@ double fdAcc(const std::vector<Config>& q, const std::vector<double>& T, std::si
 }
 }  // namespace
 
+/// Largest ratios to the (scaled) limits of the velocity and the acceleration of the quintic splines
+/// that join the points (what the trajectory controller commands between them), sampled.
+void splineRatios(const Trajectory& traj, const std::vector<JointLimits>& limits, const TimingOptions& o,
+                  double* velocity_ratio, double* acceleration_ratio)
+{
+  double vr = 0.0, ar = 0.0;
+  for (std::size_t k = 0; k + 1 < traj.size(); ++k)
+  {
+    const double T = traj.time[k + 1] - traj.time[k], T2 = T * T, T3 = T2 * T, T4 = T3 * T, T5 = T4 * T;
+    for (std::size_t j = 0; j < limits.size(); ++j)
+    {
+      const double p0 = traj.position[k][j], v0 = traj.velocity[k][j], a0 = traj.acceleration[k][j];
+      const double p1 = traj.position[k + 1][j], v1 = traj.velocity[k + 1][j], a1 = traj.acceleration[k + 1][j];
+      const double c3 = (20 * (p1 - p0) - (8 * v1 + 12 * v0) * T - (3 * a0 - a1) * T2) / (2 * T3);
+      const double c4 = (-30 * (p1 - p0) + (14 * v1 + 16 * v0) * T + (3 * a0 - 2 * a1) * T2) / (2 * T4);
+      const double c5 = (12 * (p1 - p0) - 6 * (v1 + v0) * T - (a0 - a1) * T2) / (2 * T5);
+      for (int i = 1; i < 16; ++i)
+      {
+        const double t = T * i / 16.0, t2 = t * t, t3 = t2 * t;
+        const double v = v0 + a0 * t + 3 * c3 * t2 + 4 * c4 * t3 + 5 * c5 * t2 * t2;
+        const double a = a0 + 6 * c3 * t + 12 * c4 * t2 + 20 * c5 * t3;
+        vr = std::max(vr, std::fabs(v) / (o.velocity_scaling * limits[j].max_velocity));
+        ar = std::max(ar, std::fabs(a) / (o.acceleration_scaling * limits[j].max_acceleration));
+      }
+    }
+  }
+  *velocity_ratio = vr;
+  *acceleration_ratio = ar;
+}
+
 Trajectory timeParameterize(const std::vector<Config>& path, const std::vector<JointLimits>& limits,
                             const TimingOptions& options)
 {
   checkOptions(limits, options);
+  // The profile below bounds the points' finite differences; the controller's quintic splines between
+  // the points overshoot that near the profile's corners (up to ~30 % in acceleration). Tighten the
+  // limits by the overshoot and parameterise again until the splines themselves are within them.
+  TimingOptions o = options;
+  Trajectory traj;
+  for (int iter = 0; iter < 8; ++iter)
+  {
+    traj = timeParameterizePoints(path, limits, o);
+    double vr = 0.0, ar = 0.0;
+    splineRatios(traj, limits, options, &vr, &ar);
+    if (vr <= 1.0 + 1e-6 && ar <= 1.0 + 1e-6)
+      break;
+    if (vr > 1.0 + 1e-6)
+      o.velocity_scaling /= vr * 1.002;
+    if (ar > 1.0 + 1e-6)
+      o.acceleration_scaling /= ar * 1.002;
+  }
+  return traj;
+}
+
+Trajectory timeParameterizePoints(const std::vector<Config>& path, const std::vector<JointLimits>& limits,
+                                  const TimingOptions& options)
+{
   const std::size_t dof = limits.size();
   Trajectory traj;
   if (path.empty())

@@ -237,7 +237,7 @@ TEST_F(Fixture, CartesianEllipseKeepsOrientation)
     EXPECT_LT(KDL::diff(R0, model->eeFrame(q).M).Norm(), 2e-3);
   }
   EXPECT_TRUE(planner->checkPathDense(r.path));
-  EXPECT_LT(r.trajectory.duration(), 8.0);  // the gantry's 1 m/s and 1 m/s^2 allow ~5-6 s
+  EXPECT_LT(r.trajectory.duration(), 12.0);  // ~10 s: 1 m/s^2 on the gantry, the splines' overshoot included
   EXPECT_NEAR(r.ee_path_length, 2.785 * r.fraction, 0.02);  // ellipse perimeter ~2.785 m
 }
 
@@ -267,18 +267,28 @@ TEST(TimeParameterization, LimitsScalingAndStrictTimes)
     EXPECT_LE(vr, 1.0 + 1e-6);
     EXPECT_LE(ar, 1.0 + 1e-6);
     EXPECT_GT(vr, 0.5);  // not absurdly slow
+    // and what the controller executes between the points (quintic splines) is within them too
+    agsim_planning::splineRatios(t, lim, o, &vr, &ar);
+    EXPECT_LE(vr, 1.0 + 1e-5);
+    EXPECT_LE(ar, 1.0 + 1e-5);
     for (double v : t.velocity.front())
       EXPECT_EQ(v, 0.0);
     for (double v : t.velocity.back())
       EXPECT_EQ(v, 0.0);
   }
-  // a straight move is the time-optimal trapezoid: D / v + v / a
+  // a straight move: the points follow the time-optimal trapezoid D / v + v / a; the splines'
+  // overshoot at its corners costs a few percent more
   o.velocity_scaling = o.acceleration_scaling = 1.0;
+  auto points = agsim_planning::timeParameterizePoints({ { 0, 0 }, { 3, 1.5 } }, lim, o);
+  EXPECT_NEAR(points.duration(), 3.0 / 1.0 + 1.0 / 2.0, 0.02);
   auto straight = agsim_planning::timeParameterize({ { 0, 0 }, { 3, 1.5 } }, lim, o);
-  EXPECT_NEAR(straight.duration(), 3.0 / 1.0 + 1.0 / 2.0, 0.02);
+  EXPECT_GE(straight.duration(), points.duration());
+  EXPECT_LT(straight.duration(), 1.1 * points.duration());
   o.velocity_scaling = o.acceleration_scaling = 0.5;
+  points = agsim_planning::timeParameterizePoints({ { 0, 0 }, { 3, 1.5 } }, lim, o);
+  EXPECT_NEAR(points.duration(), 3.0 / 0.5 + 0.5 / 1.0, 0.04);
   straight = agsim_planning::timeParameterize({ { 0, 0 }, { 3, 1.5 } }, lim, o);
-  EXPECT_NEAR(straight.duration(), 3.0 / 0.5 + 0.5 / 1.0, 0.04);
+  EXPECT_LT(straight.duration(), 1.1 * points.duration());
   o.velocity_scaling = 0.0;
   EXPECT_THROW(agsim_planning::timeParameterize(path, lim, o), std::invalid_argument);
 }

@@ -33,6 +33,15 @@ struct TimingOptions
 Trajectory timeParameterize(const std::vector<Config>& path, const std::vector<JointLimits>& limits,
                             const TimingOptions& options);
 
+/// One pass of the profile: within the limits at the points (finite differences), not between them.
+Trajectory timeParameterizePoints(const std::vector<Config>& path, const std::vector<JointLimits>& limits,
+                                  const TimingOptions& options);
+
+/// Largest ratios to the scaled limits of the velocity and acceleration of the quintic splines between
+/// the points (what the trajectory controller executes); timeParameterize keeps both <= 1.
+void splineRatios(const Trajectory& traj, const std::vector<JointLimits>& limits, const TimingOptions& options,
+                  double* velocity_ratio, double* acceleration_ratio);
+
 /// Largest ratio of |segment velocity| to its limit and of |finite-difference acceleration| to its
 /// limit over the trajectory (<= 1 means within the scaled limits).
 void limitRatios(const Trajectory& traj, const std::vector<JointLimits>& limits, const TimingOptions& options,
