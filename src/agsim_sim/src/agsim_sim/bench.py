@@ -4,7 +4,8 @@ Figures, all measured in the same run:
 1. baseline: the bare pybullet step loop at 1 ms (no controller, no ROS);
 2. the ROS-free Simulator loop (JTC + gravity compensation + contacts) while a trajectory runs;
 3. the sim node (real process, real_time_factor 0, use_sim_time, /clock, /joint_states at 50 Hz)
-   with robot_state_publisher subscribed, executing trajectories, read from /joint_states stamps;
+   with robot_state_publisher subscribed, executing trajectories; sim time read while paused
+   (/sim/pause + /sim/step 0), so the measurement subscribes to nothing;
 4. tracking error (max, RMS per joint) and final end-effector error of the thesis' 5 s trajectory,
    gravity on and off (the offline executor, same controller code as the node).
 A private master on a free port is started for 3 and stopped at the end (the node's output goes
@@ -14,7 +15,6 @@ import argparse
 import os
 import subprocess
 import sys
-import threading
 import time
 
 import numpy as np
@@ -93,12 +93,20 @@ def _cpu_seconds(pid):
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def node_rtf(seconds, model, q_goal, node_args=(), rsp=False):
-    """RTF of the real sim node process, from /joint_states stamps (this process subscribes), optionally
-    with robot_state_publisher also subscribed (/joint_states and /clock, use_sim_time)."""
+def node_rtf(seconds, model, q_goal, node_args=(), rsp=False, observe_js=False, windows=8):
+    """RTF of the real sim node process while it executes trajectories (real_time_factor 0).
+
+    Sim time is read while paused (/sim/pause, then /sim/step with 0 steps returns it), around
+    ``windows`` windows of ``seconds / windows`` wall seconds each: this process subscribes to none of
+    the node's topics, so it adds no load. ``rsp``: robot_state_publisher subscribed (/joint_states,
+    /clock), the usual set-up; ``observe_js``: also a rospy /joint_states subscriber in this process.
+    Returns (mean, best window, sim seconds per CPU second of the node).
+    """
     import rospy
     from sensor_msgs.msg import JointState
+    from std_srvs.srv import Empty
     from trajectory_msgs.msg import JointTrajectory as TrajMsg, JointTrajectoryPoint
+    from agsim_sim.srv import StepSimulation
 
     env = dict(os.environ)
     script = os.path.normpath(os.path.join(os.path.dirname(__file__), "..", "..", "scripts", "sim_node"))
@@ -109,49 +117,40 @@ def node_rtf(seconds, model, q_goal, node_args=(), rsp=False):
     if rsp:
         procs.append(subprocess.Popen(["rosrun", "robot_state_publisher", "robot_state_publisher"], env=env,
                                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
-    last = {}
-    samples = []
-    lock = threading.Lock()
-
-    def on_js(msg):
-        with lock:
-            last["v"] = (time.perf_counter(), msg.header.stamp.to_sec())
-            samples.append(last["v"])
-    sub = rospy.Subscriber("/joint_states", JointState, on_js, queue_size=1)
+    sub = rospy.Subscriber("/joint_states", JointState, lambda _m: None, queue_size=1) if observe_js else None
     pub = rospy.Publisher("/arm_gantry_controller/command", TrajMsg, queue_size=1, latch=True)
     try:
-        deadline = time.perf_counter() + 60.0
-        while "v" not in last and time.perf_counter() < deadline:
-            time.sleep(0.05)
-        if "v" not in last:
-            raise RuntimeError("the sim node did not start")
+        rospy.wait_for_service("/sim/step", timeout=60.0)
+        pause = rospy.ServiceProxy("/sim/pause", Empty, persistent=True)
+        unpause = rospy.ServiceProxy("/sim/unpause", Empty, persistent=True)
+        step = rospy.ServiceProxy("/sim/step", StepSimulation, persistent=True)
         t, p, v = shuttle(model, q_goal, 400)
         msg = TrajMsg(joint_names=list(model.config.joint_names))
         for k in range(len(t)):
             msg.points.append(JointTrajectoryPoint(positions=p[k].tolist(), velocities=v[k].tolist(),
                                                    time_from_start=rospy.Duration.from_sec(t[k])))
         pub.publish(msg)
-        time.sleep(1.0)
-        with lock:
-            w0, s0 = last["v"]
-            c0 = _cpu_seconds(procs[0].pid)
-            del samples[:]
-        time.sleep(seconds)
-        with lock:
-            w1, s1 = last["v"]
-            c1 = _cpu_seconds(procs[0].pid)
-            pts = np.array(samples)
-        # best 1 s (wall) window: the least disturbed stretch on a shared machine
-        best = 0.0
-        j = 0
-        for i in range(len(pts)):
-            while j < len(pts) and pts[j, 0] - pts[i, 0] < 1.0:
-                j += 1
-            if j < len(pts):
-                best = max(best, (pts[j, 1] - pts[i, 1]) / (pts[j, 0] - pts[i, 0]))
-        return (s1 - s0) / (w1 - w0), best, (s1 - s0) / max(c1 - c0, 1e-9)
+        time.sleep(1.5)
+        rates, sim_total, wall_total = [], 0.0, 0.0
+        c0 = _cpu_seconds(procs[0].pid)
+        for _ in range(windows):
+            pause()
+            s0 = step(0).sim_time.to_sec()
+            w0 = time.perf_counter()
+            unpause()
+            time.sleep(seconds / windows)
+            pause()
+            w1 = time.perf_counter()
+            s1 = step(0).sim_time.to_sec()
+            rates.append((s1 - s0) / (w1 - w0))
+            sim_total += s1 - s0
+            wall_total += w1 - w0
+            unpause()
+        c1 = _cpu_seconds(procs[0].pid)
+        return sim_total / wall_total, max(rates), sim_total / max(c1 - c0, 1e-9)
     finally:
-        sub.unregister()
+        if sub is not None:
+            sub.unregister()
         pub.unregister()
         for p in procs:
             p.terminate()
@@ -203,15 +202,15 @@ def main(argv=None):
     print(f"  Simulator loop, gravity comp every 10 steps                 : {fig('g10')}")
     if not args.no_node:
         with PrivateMaster():
-            for label, rsp, extra in (
-                    ("sim node, /joint_states 50 Hz (1 subscriber)   ", False, ()),
-                    ("  + robot_state_publisher (/joint_states, /clock)", True, ()),
-                    ("  same, ~synchronous_publish:=true              ", True, ("_synchronous_publish:=true",))):
+            for label, rsp, js, extra in (
+                    ("sim node + robot_state_publisher (tf)     ", True, False, ()),
+                    ("  + a rospy /joint_states subscriber      ", True, True, ()),
+                    ("  queued publishing (synchronous_publish off)", True, False, ("_synchronous_publish:=false",)),
+                    ("sim node, no subscribers                  ", False, False, ())):
                 try:
-                    r, best, cpu = node_rtf(args.seconds, model, q_goal, extra, rsp=rsp)
-                    print(f"  {label}          : {best:6.1f} x real time (best 1 s; mean {r:5.1f} over "
-                          f"{args.seconds:.0f} s; {100 * best / base:.0f}% of baseline); per CPU second of the "
-                          f"node {cpu:5.1f} x")
+                    r, best, cpu = node_rtf(args.seconds, model, q_goal, extra, rsp=rsp, observe_js=js)
+                    print(f"  {label}         : {r:6.1f} x real time (mean of {args.seconds:.0f} s; best 1 s "
+                          f"{best:5.1f}; {100 * r / base:.0f}% of baseline); per CPU second of the node {cpu:5.1f} x")
                 except Exception as e:  # noqa: BLE001 - report and go on with the offline figures
                     print(f"  sim node ({label}): failed: {e}")
     print("  tracking, thesis 5 s trajectory (min-jerk, 26 quintic points), start -> goal (gantry 1.993 m):")

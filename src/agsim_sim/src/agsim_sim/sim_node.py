@@ -12,8 +12,9 @@ Parameters (private): real_time_factor (1.0 = wall clock, 0 = as fast as possibl
 physics_step (0.001 s), gravity_compensation (true), gravity_comp_every (1), clock_rate (1000: at
 most that many /clock messages per wall second, like Gazebo's pub_clock_frequency),
 controller_namespace (arm_gantry_controller), initial_positions (thesis start), paused (false),
-synchronous_publish (false; true writes /clock and /joint_states from the loop's thread: faster,
-but a stalled subscriber then blocks the simulation).
+synchronous_publish (default: true when real_time_factor is 0, else false; true writes /clock and
+/joint_states from the loop's thread: faster, and no message is dropped, but the simulation then
+waits for a stalled subscriber; in real time the default hands them to queue threads instead).
 The controller namespace is filled from agsim_description's controllers.yaml when it has no gains.
 """
 import math
@@ -110,9 +111,11 @@ class SimNode:
         self.contacts_published = False
 
         # ~synchronous_publish: write /clock and /joint_states in this thread (rospy queue_size None)
-        # instead of handing each message to a queue thread: ~15% faster as fast as possible, but a
-        # stalled subscriber then blocks the simulation, so it is off by default
-        qs = None if rospy.get_param("~synchronous_publish", False) else 10
+        # instead of handing each message to a queue thread: ~35% faster with robot_state_publisher
+        # attached and lossless (rosbag records every message), but the simulation waits for a
+        # stalled subscriber. As fast as possible that is the right trade (the pace is the slowest
+        # consumer's); in real time a slow subscriber must not slow the clock, so queues there.
+        qs = None if rospy.get_param("~synchronous_publish", self.rtf == 0.0) else 10
         self.pub_clock = rospy.Publisher("/clock", Clock, queue_size=qs)
         self.pub_js = rospy.Publisher("/joint_states", JointState, queue_size=qs)
         self.pub_state = rospy.Publisher(f"/{self.ns}/state", JointTrajectoryControllerState, queue_size=10)

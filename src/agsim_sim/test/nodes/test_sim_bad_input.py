@@ -136,15 +136,17 @@ class TestBadInput(unittest.TestCase):
         self.sim.reset(u.START)
         q1 = u.START.copy()
         q1[0] = 2.5
-        self.sim.client.send_goal(u.goal_msg(u.min_jerk_msg(u.START, q1, 5.0)))
-        rospy.sleep(1.5)
+        # long enough (sim time) that the empty trajectory, sent 3 s in, arrives while it runs,
+        # however fast the simulation goes
+        self.sim.client.send_goal(u.goal_msg(u.min_jerk_msg(u.START, q1, 12.0)))
+        rospy.sleep(3.0)
         empty = JointTrajectory(joint_names=list(u.NAMES))
         self.cmd.publish(empty)
         self.assertTrue(self.sim.client.wait_for_result(rospy.Duration(10.0)))
         self.assertEqual(self.sim.client.get_state(), GoalStatus.PREEMPTED)
-        rospy.sleep(2.5)    # the 1 t gantry stops from 0.8 m/s under PD: let it settle on the hold point
+        rospy.sleep(2.5)    # the 1 t gantry stops under PD: let it settle on the hold point
         q_stop = self.sim.q()
-        self.assertTrue(0.3 < q_stop[0] < 2.4, q_stop[0])
+        self.assertTrue(0.3 < q_stop[0] < 2.45, q_stop[0])   # stopped on the way: 0.25 -> 2.5
         self.assert_holding(q_stop, "the empty trajectory")
         self.valid_goal_executes()
 
