@@ -136,17 +136,19 @@ class TestBadInput(unittest.TestCase):
         self.sim.reset(u.START)
         q1 = u.START.copy()
         q1[0] = 2.5
-        # long enough (sim time) that the empty trajectory, sent 3 s in, arrives while it runs,
-        # however fast the simulation goes
+        # as fast as possible, wall-clock latencies are seconds of sim time: send the empty trajectory
+        # once the gantry is seen moving, well before the end of the 12 s trajectory
         self.sim.client.send_goal(u.goal_msg(u.min_jerk_msg(u.START, q1, 12.0)))
-        rospy.sleep(3.0)
+        deadline = time.monotonic() + 30.0
+        while self.sim.q()[0] < 0.5 and time.monotonic() < deadline:
+            time.sleep(0.005)
         empty = JointTrajectory(joint_names=list(u.NAMES))
         self.cmd.publish(empty)
         self.assertTrue(self.sim.client.wait_for_result(rospy.Duration(10.0)))
         self.assertEqual(self.sim.client.get_state(), GoalStatus.PREEMPTED)
         rospy.sleep(2.5)    # the 1 t gantry stops under PD: let it settle on the hold point
         q_stop = self.sim.q()
-        self.assertTrue(0.3 < q_stop[0] < 2.45, q_stop[0])   # stopped on the way: 0.25 -> 2.5
+        self.assertTrue(0.5 < q_stop[0] < 2.45, q_stop[0])   # stopped on the way: 0.25 -> 2.5
         self.assert_holding(q_stop, "the empty trajectory")
         self.valid_goal_executes()
 

@@ -62,7 +62,9 @@ class TestSimTrajectory(unittest.TestCase):
             g = u.goal_msg(traj, path_tol={j: -1.0 for j in u.NAMES}, goal_time=3.0)
             state, res = self.sim.run(g)
             self.assertEqual(state, GoalStatus.SUCCEEDED, f"{joint}: {res.error_string}")
-            rospy.sleep(0.2)
+            # success comes at the first stop inside the tolerance (as in ros_controllers); the y
+            # carriage (thesis gains: zeta ~0.1) still rings a little: settled means 2 s (sim) later
+            rospy.sleep(2.0)
             err = np.abs(self.sim.q() - q1)
             self.assertLess(err[i], goal_tol[joint], f"{joint} did not settle: error {err[i]:.4g}")
 
