@@ -83,18 +83,13 @@ int main(int argc, char** argv)
   std::printf("%-34s %6s %6s %6s   %-7s  %-13s   %-13s\n", "variant", "med ms", "p95 ms", "max ms", "success",
               "joint len/str", "EE len/str");
   std::printf("%-34s %6s %6s %6s   %-7s  %6s %6s   %6s %6s\n", "", "", "", "", "", "med", "p95", "med", "p95");
-  std::vector<Row> rows;
-  for (const auto& v : variants)
-  {
+  // plan the thesis goal once per seed; a run counts as a success when it is collision-free under
+  // the dense re-check and ends within 1 mm of the goal
+  auto runSeeds = [&](const std::string& label, ap::PlanOptions o) {
     Row row;
-    row.label = v.label;
-    checker->setMode(v.mode);
+    row.label = label;
     for (int s = 1; s <= seeds; ++s)
     {
-      ap::PlanOptions o;
-      o.planner = v.planner;
-      o.simplify = v.simplify;
-      o.planning_time = 5.0;
       o.seed = static_cast<unsigned>(s);
       ap::PlanResult r = planner.planToPosition(start, goal, o);
       ++row.n;
@@ -106,7 +101,17 @@ int main(int argc, char** argv)
       row.eeratio.push_back(r.ee_path_length / (goal - p0).norm());
     }
     print(row);
-    rows.push_back(row);
+    return row;
+  };
+  std::vector<Row> rows;
+  for (const auto& v : variants)
+  {
+    checker->setMode(v.mode);
+    ap::PlanOptions o;
+    o.planner = v.planner;
+    o.simplify = v.simplify;
+    o.planning_time = 5.0;
+    rows.push_back(runSeeds(v.label, o));
   }
   checker->setMode(ap::CollisionChecker::Mode::PairTest);
 
@@ -119,25 +124,10 @@ int main(int argc, char** argv)
     checker->setObstacles({ box });
     for (const std::string pl : { "RRTConnect", "RRT" })
     {
-      Row row;
-      const double limit = pl == "RRT" ? 1.0 : 5.0;
-      row.label = "box across the path: " + pl + " (" + std::to_string(static_cast<int>(limit)) + " s)";
-      for (int s = 1; s <= seeds; ++s)
-      {
-        ap::PlanOptions o;
-        o.planner = pl;
-        o.planning_time = limit;
-        o.seed = static_cast<unsigned>(s);
-        ap::PlanResult r = planner.planToPosition(start, goal, o);
-        ++row.n;
-        row.times.push_back(r.planning_time);
-        if (!r.success || !planner.checkPathDense(r.path) || (model->eePosition(r.path.back()) - goal).norm() > 1e-3)
-          continue;
-        ++row.ok;
-        row.jratio.push_back(r.joint_path_length / ap::RobotModel::distance(start, r.goal));
-        row.eeratio.push_back(r.ee_path_length / (goal - p0).norm());
-      }
-      print(row);
+      ap::PlanOptions o;
+      o.planner = pl;
+      o.planning_time = pl == "RRT" ? 1.0 : 5.0;
+      runSeeds("box across the path: " + pl + " (" + std::to_string(static_cast<int>(o.planning_time)) + " s)", o);
     }
     checker->clearObstacles();
   }
