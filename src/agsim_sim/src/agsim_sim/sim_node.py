@@ -381,15 +381,18 @@ class SimNode:
         js.effort = self.sim.physics.tau.tolist()
         self.pub_js.publish(js)
 
-    def _publish_state(self):
+    def _fill_state(self, m):
+        """Stamp, joint names and desired / actual / error of the controller, into a state or feedback message."""
         c = self.sim.controller
-        m = JointTrajectoryControllerState()
         m.header.stamp = rospy.Time.from_sec(self.sim.t)
         m.joint_names = list(self.names)
         m.desired = _point(c.q_des, c.qd_des, c.qdd_des)
         m.actual = _point(self.sim.q, self.sim.qd)
         m.error = _point(c.q_des - self.sim.q, c.qd_des - self.sim.qd)
-        self.pub_state.publish(m)
+        return m
+
+    def _publish_state(self):
+        self.pub_state.publish(self._fill_state(JointTrajectoryControllerState()))
 
     def _publish_feedback(self):
         """Action feedback (desired, actual, error) of the active goal, at action_monitor_rate."""
@@ -397,14 +400,7 @@ class SimNode:
         gh = getattr(goal, "handle", None) if goal is not None else None
         if gh is None:
             return
-        c = self.sim.controller
-        fb = FollowJointTrajectoryFeedback()
-        fb.header.stamp = rospy.Time.from_sec(self.sim.t)
-        fb.joint_names = list(self.names)
-        fb.desired = _point(c.q_des, c.qd_des, c.qdd_des)
-        fb.actual = _point(self.sim.q, self.sim.qd)
-        fb.error = _point(c.q_des - self.sim.q, c.qd_des - self.sim.qd)
-        gh.publish_feedback(fb)
+        gh.publish_feedback(self._fill_state(FollowJointTrajectoryFeedback()))
 
     def _publish_contacts(self):
         cs = self.sim.contacts
