@@ -1,13 +1,11 @@
 cmake_minimum_required(VERSION 3.10)
 project(agsim_aico)
 
-find_package(catkin REQUIRED COMPONENTS geometry_msgs message_generation std_msgs trajectory_msgs)
+# services: agsim_msgs/PlanReach, agsim_msgs/PlanTracking
+find_package(catkin REQUIRED)
 catkin_python_setup()
 
-add_service_files(FILES PlanReach.srv PlanTracking.srv)
-generate_messages(DEPENDENCIES geometry_msgs std_msgs trajectory_msgs)
-
-catkin_package(CATKIN_DEPENDS geometry_msgs message_runtime std_msgs trajectory_msgs)
+catkin_package()
 
 catkin_install_python(PROGRAMS scripts/aico_node scripts/experiments scripts/bench test/test_aico_node
   test/test_aico_execute

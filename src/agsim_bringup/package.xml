@@ -10,6 +10,8 @@
 
   <buildtool_depend>catkin</buildtool_depend>
   <exec_depend>agsim_description</exec_depend>
+  <exec_depend>agsim_msgs</exec_depend>
+  <exec_depend>control_msgs</exec_depend>
   <exec_depend>agsim_sim</exec_depend>
   <exec_depend>agsim_aico</exec_depend>
   <exec_depend>agsim_planning</exec_depend>

@@ -6,15 +6,14 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 add_compile_options(-Wall -Wextra)
 
 find_package(catkin REQUIRED COMPONENTS
-  actionlib
   agsim_description
-  agsim_sim
+  agsim_msgs
   geometry_msgs
   kdl_parser
-  message_generation
   roscpp
   roslib
   sensor_msgs
+  shape_msgs
   std_msgs
   std_srvs
   trajectory_msgs
@@ -30,21 +29,11 @@ find_path(BULLET_INCLUDE_DIR btBulletCollisionCommon.h PATH_SUFFIXES bullet REQU
 find_library(BULLET_COLLISION_LIBRARY BulletCollision REQUIRED)
 find_library(BULLET_MATH_LIBRARY LinearMath REQUIRED)
 
-add_message_files(FILES Obstacle.msg)
-add_service_files(FILES
-  CheckTrajectory.srv
-  PlanCartesianPath.srv
-  PlanToJointGoal.srv
-  PlanToPosition.srv
-  SetObstacles.srv
-)
-generate_messages(DEPENDENCIES geometry_msgs sensor_msgs std_msgs trajectory_msgs)
-
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES ${PROJECT_NAME}_core
-  CATKIN_DEPENDS actionlib agsim_sim geometry_msgs message_runtime roscpp sensor_msgs std_msgs std_srvs
-    trajectory_msgs visualization_msgs
+  CATKIN_DEPENDS agsim_msgs geometry_msgs roscpp sensor_msgs shape_msgs std_msgs std_srvs trajectory_msgs
+    visualization_msgs
   DEPENDS EIGEN3 OMPL orocos_kdl
 )
 
@@ -67,7 +56,7 @@ target_link_libraries(${PROJECT_NAME}_core ${orocos_kdl_LIBRARIES} ${OMPL_LIBRAR
 # thin roscpp node
 add_executable(${PROJECT_NAME}_node src/planner_node.cpp)
 set_target_properties(${PROJECT_NAME}_node PROPERTIES OUTPUT_NAME planner_node)
-add_dependencies(${PROJECT_NAME}_node ${PROJECT_NAME}_generate_messages_cpp ${catkin_EXPORTED_TARGETS})
+add_dependencies(${PROJECT_NAME}_node ${catkin_EXPORTED_TARGETS})
 target_link_libraries(${PROJECT_NAME}_node ${orocos_kdl_LIBRARIES} ${PROJECT_NAME}_core ${catkin_LIBRARIES})
 
 # benchmark (make bench -> rosrun agsim_planning bench)

@@ -9,11 +9,9 @@
   <license>BSD</license>
 
   <buildtool_depend>catkin</buildtool_depend>
-  <build_depend>message_generation</build_depend>
   <build_depend>agsim_description</build_depend>
 
-  <depend>actionlib</depend>
-  <depend>agsim_sim</depend>
+  <depend>agsim_msgs</depend>
   <depend>bullet</depend>
   <depend>eigen</depend>
   <depend>geometry_msgs</depend>
@@ -23,6 +21,7 @@
   <depend>roscpp</depend>
   <depend>roslib</depend>
   <depend>sensor_msgs</depend>
+  <depend>shape_msgs</depend>
   <depend>std_msgs</depend>
   <depend>std_srvs</depend>
   <depend>trajectory_msgs</depend>
@@ -31,7 +30,6 @@
   <depend>yaml-cpp</depend>
 
   <exec_depend>agsim_description</exec_depend>
-  <exec_depend>message_runtime</exec_depend>
 
   <test_depend>rostest</test_depend>
   <test_depend>rospy</test_depend>

@@ -1,16 +1,11 @@
 cmake_minimum_required(VERSION 3.10)
 project(agsim_sim)
 
-find_package(catkin REQUIRED COMPONENTS actionlib_msgs geometry_msgs message_generation std_msgs trajectory_msgs)
+# messages: control_msgs (the trajectory action, controller state) and agsim_msgs (sim control, contacts)
+find_package(catkin REQUIRED)
 catkin_python_setup()
 
-add_message_files(FILES Contact.msg Contacts.msg JointTolerance.msg JointTrajectoryControllerState.msg)
-add_service_files(FILES ResetJoints.srv StepSimulation.srv)
-add_service_files(FILES ValidateTrajectory.srv)  # plan validator (agsim_sim.validate)
-add_action_files(FILES FollowJointTrajectory.action)
-generate_messages(DEPENDENCIES actionlib_msgs geometry_msgs std_msgs trajectory_msgs)
-
-catkin_package(CATKIN_DEPENDS actionlib_msgs geometry_msgs message_runtime std_msgs trajectory_msgs)
+catkin_package()
 
 # simulator node and benchmark
 catkin_install_python(PROGRAMS scripts/bench scripts/sim_node DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

@@ -156,7 +156,7 @@ int main(int argc, char** argv)
   }
   checker->setMode(ap::CollisionChecker::Mode::PairTest);
 
-  // Cartesian ellipse of agsim_aico.arm.ellipse_reference (srv/README.md)
+  // Cartesian ellipse of agsim_aico.arm.ellipse_reference (README.md)
   std::vector<Eigen::Vector3d> wps;
   const Eigen::Vector3d c = p0 + Eigen::Vector3d(0.6, 0.0, 0.0);
   for (int k = 1; k <= 100; ++k)

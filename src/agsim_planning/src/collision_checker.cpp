@@ -196,9 +196,7 @@ void CollisionChecker::setObstacles(const std::vector<WorldObstacle>& obstacles)
     if (names.count(o.name))
       throw std::invalid_argument(w + ".name '" + o.name + "' is used twice or by a link");
     names.insert(o.name);
-    int n = o.type == ShapeType::Box ? 3 : (o.type == ShapeType::Sphere ? 1 : 0);
-    if (n == 0)
-      throw std::invalid_argument(w + ".type must be BOX or SPHERE");
+    int n = o.type == ShapeType::Box ? 3 : (o.type == ShapeType::Sphere ? 1 : 2);  // Cylinder: radius, length
     for (int k = 0; k < n; ++k)
       if (!std::isfinite(o.dims[k]) || o.dims[k] <= 0.0)
         throw std::invalid_argument(w + ".dimensions must be finite and > 0");
@@ -293,7 +291,8 @@ double CollisionChecker::minObstacleExtent() const
       for (const auto& p : l.shapes)
         m = std::min(m, p.minExtent());
   for (const auto& o : obstacles_)
-    m = std::min(m, o.type == ShapeType::Sphere ? 2.0 * o.dims[0] : o.dims.minCoeff());
+    m = std::min(m, o.type == ShapeType::Box ? o.dims.minCoeff()
+                    : o.type == ShapeType::Sphere ? 2.0 * o.dims[0] : std::min(2.0 * o.dims[0], o.dims[1]));
   return m;
 }
 

@@ -2,20 +2,20 @@
 // the thesis' RRT comparisons). Services in the node's private namespace:
 //   ~plan_to_joint_goal, ~plan_to_position, ~plan_cartesian_path, ~set_obstacles, ~clear_obstacles,
 //   ~check_trajectory.  Publishes ~ee_path (visualization_msgs/Marker, LINE_STRIP, frame world).
+// It plans only: trajectories are executed by agsim_sim.executor (`rosrun agsim_planning plan_and_go`).
 #include "agsim_planning/planner.h"
 
-#include <agsim_planning/CheckTrajectory.h>
-#include <agsim_planning/PlanCartesianPath.h>
-#include <agsim_planning/PlanToJointGoal.h>
-#include <agsim_planning/PlanToPosition.h>
-#include <agsim_planning/SetObstacles.h>
-#include <agsim_sim/FollowJointTrajectoryAction.h>
+#include <agsim_msgs/CheckTrajectory.h>
+#include <agsim_msgs/PlanCartesianPath.h>
+#include <agsim_msgs/PlanToJointGoal.h>
+#include <agsim_msgs/PlanToPosition.h>
+#include <agsim_msgs/SetObstacles.h>
 
-#include <actionlib/client/simple_action_client.h>
 #include <ros/callback_queue.h>
 #include <ros/package.h>
 #include <ros/ros.h>
 #include <sensor_msgs/JointState.h>
+#include <shape_msgs/SolidPrimitive.h>
 #include <std_srvs/Trigger.h>
 #include <visualization_msgs/Marker.h>
 
@@ -25,6 +25,7 @@
 #include <mutex>
 
 namespace ap = agsim_planning;
+namespace am = agsim_msgs;
 
 class PlannerNode
 {
@@ -39,8 +40,6 @@ public:
     pnh_.param<std::string>("tip_link", tip, "xystagelink_t");
     pnh_.param("default_planning_time", default_time_, 5.0);
     pnh_.param("plan_resolution", plan_resolution_, 0.05);
-    pnh_.param<std::string>("action_ns", action_ns_, "/arm_gantry_controller/follow_joint_trajectory");
-    pnh_.param("execution_margin", execution_margin_, 10.0);
     pnh_.param("joint_states_wait", js_wait_, 1.0);
     // used when a request leaves a scaling factor at 0 (MoveIt's default_*_scaling_factor)
     pnh_.param("default_velocity_scaling_factor", default_vscale_, 1.0);
@@ -194,52 +193,8 @@ private:
     marker_pub_.publish(mk);
   }
 
-  // Timeouts run on the wall clock and on ROS time (the simulator publishes /clock with use_sim_time),
-  // so neither a paused simulation nor a slow one blocks the node for ever.
-  void execute(const trajectory_msgs::JointTrajectory& traj, uint8_t& executed, std::string& message)
-  {
-    executed = false;
-    if (!action_)
-      action_.reset(new actionlib::SimpleActionClient<agsim_sim::FollowJointTrajectoryAction>(action_ns_, true));
-    ros::WallTime wall0 = ros::WallTime::now();
-    while (!action_->isServerConnected() && ros::WallTime::now() - wall0 < ros::WallDuration(3.0))
-      ros::WallDuration(0.01).sleep();
-    if (!action_->isServerConnected())
-    {
-      message = "execution: no action server at " + action_ns_ + " (waited 3 s)";
-      return;
-    }
-    agsim_sim::FollowJointTrajectoryGoal goal;
-    goal.trajectory = traj;
-    goal.trajectory.header.stamp = ros::Time(0);  // start now
-    const double duration = traj.points.empty() ? 0.0 : traj.points.back().time_from_start.toSec();
-    const double ros_limit = duration + execution_margin_;
-    const double wall_limit = std::max(60.0, 10.0 * duration + execution_margin_);
-    action_->sendGoal(goal);
-    wall0 = ros::WallTime::now();
-    const ros::Time ros0 = ros::Time::now();
-    while (!action_->getState().isDone())
-    {
-      bool ros_over = !ros0.isZero() && (ros::Time::now() - ros0).toSec() > ros_limit;
-      if (ros_over || (ros::WallTime::now() - wall0).toSec() > wall_limit)
-      {
-        action_->cancelGoal();
-        message = "execution: no result within " + std::to_string(ros_over ? ros_limit : wall_limit) +
-                  (ros_over ? " s of ROS time" : " s of wall time") + " (goal cancelled)";
-        return;
-      }
-      ros::WallDuration(0.005).sleep();
-    }
-    auto res = action_->getResult();
-    executed = action_->getState() == actionlib::SimpleClientGoalState::SUCCEEDED && res && res->error_code == 0;
-    message = "execution: " + action_->getState().toString() +
-              (res ? " (error_code " + std::to_string(res->error_code) + (res->error_string.empty() ? "" : " " + res->error_string) +
-                         ", contacts " + std::to_string(res->contact_count) + ")"
-                   : "");
-  }
-
   template <class Res>
-  void fill(const ap::PlanResult& r, Res& res, bool exec)
+  void fill(const ap::PlanResult& r, Res& res)
   {
     res.success = r.success;
     res.message = r.message;
@@ -251,13 +206,11 @@ private:
     {
       res.trajectory = toMsg(r.trajectory);
       publishMarker(r);
-      if (exec)
-        execute(res.trajectory, res.executed, res.execution_message);
     }
     ROS_INFO("%s (%.1f ms)", r.message.c_str(), r.planning_time * 1e3);
   }
 
-  bool planJoint(ap::PlanToJointGoal::Request& req, ap::PlanToJointGoal::Response& res)
+  bool planJoint(am::PlanToJointGoal::Request& req, am::PlanToJointGoal::Response& res)
   {
     std::lock_guard<std::mutex> lock(plan_mutex_);
     ap::PlanOptions o;
@@ -281,11 +234,11 @@ private:
         goal[j] = req.goal_positions[i];
       }
     }
-    fill(planner_->planToJointGoal(start, goal, o), res, req.execute);
+    fill(planner_->planToJointGoal(start, goal, o), res);
     return true;
   }
 
-  bool planPosition(ap::PlanToPosition::Request& req, ap::PlanToPosition::Response& res)
+  bool planPosition(am::PlanToPosition::Request& req, am::PlanToPosition::Response& res)
   {
     std::lock_guard<std::mutex> lock(plan_mutex_);
     ap::PlanOptions o;
@@ -297,11 +250,11 @@ private:
     ap::PlanResult r = planner_->planToPosition(start, p, o);
     res.goal_position_error = r.goal_position_error;
     res.ik_attempts = r.ik_attempts;
-    fill(r, res, req.execute);
+    fill(r, res);
     return true;
   }
 
-  bool planCartesian(ap::PlanCartesianPath::Request& req, ap::PlanCartesianPath::Response& res)
+  bool planCartesian(am::PlanCartesianPath::Request& req, am::PlanCartesianPath::Response& res)
   {
     std::lock_guard<std::mutex> lock(plan_mutex_);
     ap::PlanOptions o;
@@ -323,11 +276,11 @@ private:
       r.message += "; below min_fraction " + std::to_string(req.min_fraction);
     }
     res.fraction = r.fraction;
-    fill(r, res, req.execute);
+    fill(r, res);
     return true;
   }
 
-  bool setObstacles(ap::SetObstacles::Request& req, ap::SetObstacles::Response& res)
+  bool setObstacles(am::SetObstacles::Request& req, am::SetObstacles::Response& res)
   {
     std::lock_guard<std::mutex> lock(plan_mutex_);
     std::vector<ap::WorldObstacle> obs;
@@ -337,17 +290,36 @@ private:
       std::string w = "obstacles[" + std::to_string(i) + "]";
       ap::WorldObstacle o;
       o.name = m.name;
-      if (m.type == ap::Obstacle::BOX)
+      // shape_msgs/SolidPrimitive: BOX [x, y, z], SPHERE [radius], CYLINDER [height, radius] (axis z)
+      const auto& d = m.shape.dimensions;
+      std::size_t need = 0;
+      if (m.shape.type == shape_msgs::SolidPrimitive::BOX)
+      {
         o.type = ap::ShapeType::Box;
-      else if (m.type == ap::Obstacle::SPHERE)
+        need = 3;
+      }
+      else if (m.shape.type == shape_msgs::SolidPrimitive::SPHERE)
+      {
         o.type = ap::ShapeType::Sphere;
+        need = 1;
+      }
+      else if (m.shape.type == shape_msgs::SolidPrimitive::CYLINDER)
+      {
+        o.type = ap::ShapeType::Cylinder;
+        need = 2;
+      }
       else
-        return fail(res, w + ".type must be BOX (0) or SPHERE (1)");
-      std::size_t need = o.type == ap::ShapeType::Box ? 3 : 1;
-      if (m.dimensions.size() != need)
-        return fail(res, w + ".dimensions needs " + std::to_string(need) + " values");
-      for (std::size_t k = 0; k < need; ++k)
-        o.dims[k] = m.dimensions[k];
+        return fail(res, w + ".shape.type must be BOX (1), SPHERE (2) or CYLINDER (3) (got " +
+                             std::to_string(m.shape.type) + ")");
+      if (d.size() != need)
+        return fail(res, w + ".shape.dimensions needs " + std::to_string(need) + " values (got " +
+                             std::to_string(d.size()) + ")");
+      if (o.type == ap::ShapeType::Cylinder)  // the core's cylinder: radius, length
+        o.dims = Eigen::Vector3d(d[shape_msgs::SolidPrimitive::CYLINDER_RADIUS],
+                                 d[shape_msgs::SolidPrimitive::CYLINDER_HEIGHT], 0.0);
+      else
+        for (std::size_t k = 0; k < need; ++k)
+          o.dims[k] = d[k];
       o.position = Eigen::Vector3d(m.pose.position.x, m.pose.position.y, m.pose.position.z);
       const auto& q = m.pose.orientation;
       if (q.x == 0 && q.y == 0 && q.z == 0 && q.w == 0)
@@ -378,7 +350,7 @@ private:
     return true;
   }
 
-  bool checkTrajectory(ap::CheckTrajectory::Request& req, ap::CheckTrajectory::Response& res)
+  bool checkTrajectory(am::CheckTrajectory::Request& req, am::CheckTrajectory::Response& res)
   {
     std::lock_guard<std::mutex> lock(plan_mutex_);
     res.resolution = req.resolution > 0.0 ? req.resolution : planner_->denseResolution();
@@ -431,9 +403,8 @@ private:
   std::shared_ptr<ap::RobotModel> model_;
   std::shared_ptr<ap::CollisionChecker> checker_;
   std::shared_ptr<ap::Planner> planner_;
-  double default_time_ = 5.0, plan_resolution_ = 0.05, execution_margin_ = 10.0, js_wait_ = 1.0;
+  double default_time_ = 5.0, plan_resolution_ = 0.05, js_wait_ = 1.0;
   double default_vscale_ = 1.0, default_ascale_ = 1.0;
-  std::string action_ns_;
   ros::Publisher marker_pub_;
   ros::CallbackQueue js_queue_;
   ros::Subscriber js_sub_;
@@ -442,7 +413,6 @@ private:
   sensor_msgs::JointState last_js_;
   bool have_js_ = false;
   std::vector<ros::ServiceServer> srv_;
-  std::unique_ptr<actionlib::SimpleActionClient<agsim_sim::FollowJointTrajectoryAction>> action_;
 };
 
 int main(int argc, char** argv)

@@ -217,7 +217,7 @@ TEST_F(Fixture, PlanAroundObstacleAndBadInput)
 
 TEST_F(Fixture, CartesianEllipseKeepsOrientation)
 {
-  // the ellipse of agsim_aico.arm.ellipse_reference (srv/README.md): centre = start EE + (0.6, 0, 0),
+  // the ellipse of agsim_aico.arm.ellipse_reference (README.md): centre = start EE + (0.6, 0, 0),
   // semi-axes 0.6 (x) and 0.25 (y) in the start's horizontal plane, 100 steps, starts and ends at p0
   Eigen::Vector3d p0 = model->eePosition(kStart), c = p0 + Eigen::Vector3d(0.6, 0, 0);
   std::vector<Eigen::Vector3d> wps;

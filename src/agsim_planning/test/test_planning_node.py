@@ -5,17 +5,15 @@ own FK), the Cartesian ellipse (fraction >= 0.95), bad input and extra obstacles
 import math
 import unittest
 
-import actionlib
 import numpy as np
 import rospy
 import rostest
 from agsim_description import load_model
-from agsim_sim.msg import FollowJointTrajectoryAction, FollowJointTrajectoryResult
-from agsim_planning.msg import Obstacle
-from agsim_planning.srv import (CheckTrajectory, PlanCartesianPath, PlanToJointGoal,
-                                PlanToPosition, SetObstacles)
-from geometry_msgs.msg import Point
+from agsim_msgs.msg import Obstacle
+from agsim_msgs.srv import CheckTrajectory, PlanCartesianPath, PlanToJointGoal, PlanToPosition, SetObstacles
+from geometry_msgs.msg import Point, Pose, Quaternion
 from sensor_msgs.msg import JointState
+from shape_msgs.msg import SolidPrimitive
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker
 
@@ -30,10 +28,16 @@ def start_state(q=START):
     return JointState(name=JOINTS, position=list(q))
 
 
+def obstacle(name, shape_type, dimensions, centre):
+    """An agsim_msgs/Obstacle as a MoveIt user sends a primitive (shape_msgs/SolidPrimitive + pose)."""
+    return Obstacle(name=name, shape=SolidPrimitive(type=shape_type, dimensions=list(dimensions)),
+                    pose=Pose(position=Point(*centre), orientation=Quaternion(w=1.0)))
+
+
 def ellipse(p0, T=100, a=0.6, b=0.25):
     """The AICO experiments' ellipse (agsim_aico.arm.ellipse_reference): centre p0 + (a, 0, 0),
     semi-axes a (x) and b (y) in the start's horizontal plane, starting and ending at p0; the
-    waypoints are its T points after p0 (srv/README.md)."""
+    waypoints are its T points after p0 (README.md)."""
     s = np.linspace(0.0, 1.0, T + 1)
     c = np.asarray(p0, float) + np.array([a, 0.0, 0.0])
     pts = c + np.stack([-a * np.cos(2 * np.pi * s), -b * np.sin(2 * np.pi * s), 0 * s], axis=1)
@@ -62,16 +66,6 @@ class PlanningNodeTest(unittest.TestCase):
         cls.model = load_model()
         cls.markers = []
         rospy.Subscriber(NS + "ee_path", Marker, cls.markers.append)
-        # a stand-in for the simulator's controller: accepts every goal and records it
-        cls.goals = []
-        cls.server = actionlib.SimpleActionServer("/arm_gantry_controller/follow_joint_trajectory",
-                                                  FollowJointTrajectoryAction, cls.execute_cb, auto_start=False)
-        cls.server.start()
-
-    @classmethod
-    def execute_cb(cls, goal):
-        cls.goals.append(goal)
-        cls.server.set_succeeded(FollowJointTrajectoryResult(error_code=0, error_string=""))
 
     def assert_trajectory_ok(self, traj):
         self.assertEqual(list(traj.joint_names), JOINTS)
@@ -104,9 +98,7 @@ class PlanningNodeTest(unittest.TestCase):
     def test_joint_goal_and_obstacle(self):
         goal = list(START)
         goal[0] = 1.993
-        box = Obstacle(name="block", type=Obstacle.BOX, dimensions=[0.1, 0.6, 0.6])
-        box.pose.position = Point(1.8, -2.11, 1.5)
-        box.pose.orientation.w = 1.0
+        box = obstacle("block", SolidPrimitive.BOX, [0.1, 0.6, 0.6], (1.8, -2.11, 1.5))
         self.assertTrue(self.set_obs(obstacles=[box]).success)
         try:
             res = self.plan_joint(start_state=start_state(), goal_positions=goal, seed=3,
@@ -116,7 +108,28 @@ class PlanningNodeTest(unittest.TestCase):
         finally:
             self.assertTrue(self.clear_obs().success)
 
-    def test_joint_states_start_marker_and_execute(self):
+    def test_cylinder_obstacle(self):
+        """A thin SolidPrimitive CYLINDER ([height, radius], axis along the pose's z) standing 0.5 m under the end
+        effector blocks the start exactly when its height reaches the tip: height 0.8 (top 0.1 m below) is free,
+        1.2 (top 0.1 m above) is a collision; read the other way round (a 0.02 m high disc) neither would."""
+        p0 = self.model.fk(START)
+        goal = list(START)
+        goal[0] = 1.993
+        centre = (p0[0], p0[1], p0[2] - 0.5)
+        for height, free in [(0.8, True), (1.2, False)]:
+            cyl = obstacle("post", SolidPrimitive.CYLINDER, [height, 0.02], centre)
+            self.assertTrue(self.set_obs(obstacles=[cyl]).success)
+            try:
+                res = self.plan_joint(start_state=start_state(), goal_positions=goal, seed=2)
+                if free:
+                    self.assertNotIn("start_state is in collision", res.message)
+                else:
+                    self.assertFalse(res.success)
+                    self.assertIn("start_state is in collision", res.message)
+            finally:
+                self.assertTrue(self.clear_obs().success)
+
+    def test_joint_states_start_and_marker(self):
         pub = rospy.Publisher("/joint_states", JointState, queue_size=1, latch=True)
         pub.publish(start_state())
         goal = list(START)
@@ -124,16 +137,13 @@ class PlanningNodeTest(unittest.TestCase):
         del self.markers[:]
         deadline = rospy.get_time() + 10.0
         while True:  # until the node has the latched /joint_states
-            res = self.plan_joint(start_state=JointState(), goal_positions=goal, execute=True, seed=5)
+            res = self.plan_joint(start_state=JointState(), goal_positions=goal, seed=5)
             if res.success or rospy.get_time() > deadline:
                 break
             self.assertIn("/joint_states", res.message)
             rospy.sleep(0.2)
         self.assertTrue(res.success, res.message)
         self.assertAlmostEqual(res.trajectory.points[0].positions[1], START[1], places=6)
-        self.assertTrue(res.executed, res.execution_message)
-        self.assertEqual(list(self.goals[-1].trajectory.joint_names), JOINTS)
-        self.assertEqual(len(self.goals[-1].trajectory.points), len(res.trajectory.points))
         deadline = rospy.get_time() + 5.0
         fk_end = self.model.fk(goal)
         while rospy.get_time() < deadline and not (
@@ -183,9 +193,13 @@ class PlanningNodeTest(unittest.TestCase):
         self.assertLess(rospy.get_time() - t0, 3.0)
         res = self.plan_pos(start_state=start_state(), goal_position=Point(float("nan"), 0.0, 0.0))
         self.assertFalse(res.success)
-        res = self.set_obs(obstacles=[Obstacle(name="x", type=7, dimensions=[1.0])])
-        self.assertFalse(res.success)
-        self.assertIn("type", res.message)
+        for shape, needle in [(SolidPrimitive(type=7, dimensions=[1.0]), "shape.type"),
+                              (SolidPrimitive(type=SolidPrimitive.CONE, dimensions=[1.0, 0.1]), "shape.type"),
+                              (SolidPrimitive(type=SolidPrimitive.CYLINDER, dimensions=[1.0]), "shape.dimensions"),
+                              (SolidPrimitive(type=SolidPrimitive.BOX, dimensions=[1.0, -1.0, 1.0]), "dimensions")]:
+            res = self.set_obs(obstacles=[Obstacle(name="x", shape=shape, pose=Pose(orientation=Quaternion(w=1.0)))])
+            self.assertFalse(res.success, shape)
+            self.assertIn(needle, res.message)
         # the node keeps serving
         res = self.plan_joint(start_state=start_state(), goal_positions=goal, seed=1)
         self.assertTrue(res.success, res.message)

@@ -1,4 +1,4 @@
-"""Client of the AICO node's plan services (agsim_aico/PlanReach, agsim_aico/PlanTracking), found by type."""
+"""Client of the AICO node's plan services (agsim_msgs/PlanReach, agsim_msgs/PlanTracking), found by type."""
 import time
 
 import numpy as np
@@ -6,7 +6,7 @@ import numpy as np
 from agsim_bringup import ros_io
 from agsim_bringup.plan import Plan
 
-REACH, TRACK = "agsim_aico/PlanReach", "agsim_aico/PlanTracking"
+REACH, TRACK = "agsim_msgs/PlanReach", "agsim_msgs/PlanTracking"
 
 
 class NotSupported(Exception):

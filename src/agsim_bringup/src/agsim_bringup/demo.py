@@ -113,7 +113,7 @@ class Demo:
         else:
             self.component("simulator", False, "agsim_sim sim_node not built; runs use agsim_sim.execute in-process")
         # planners (found by service type, whatever their names)
-        want = ["agsim_planning/PlanToPosition", "agsim_planning/PlanCartesianPath"]
+        want = ["agsim_msgs/PlanToPosition", "agsim_msgs/PlanCartesianPath"]
         if started["planning"]:
             self.planning = ros_io.wait_for_services(want, self.a.node_timeout, self.alive("planning"))
             self.component("planning_node", len(self.planning) == len(want),
@@ -256,9 +256,9 @@ class Demo:
         """RRT through the planning node; ``raw``: the planner's path without simplification (the feasible path)."""
         import rospy
         if exp.kind == "reach":
-            t = "agsim_planning/PlanToPosition"
+            t = "agsim_msgs/PlanToPosition"
         else:
-            t = "agsim_planning/PlanCartesianPath"
+            t = "agsim_msgs/PlanCartesianPath"
         if t not in self.planning:
             raise RuntimeError(f"no {t} service (planning_node missing)")
         proxy, Req = ros_io.service_proxy(self.planning[t], t)
@@ -267,7 +267,6 @@ class Demo:
         req.planner = self.a.rrt_planner
         req.allowed_planning_time = 5.0
         req.seed = self.a.seed
-        req.execute = False
         req.skip_simplification = bool(raw)
         if exp.kind == "reach":
             req.goal_position.x, req.goal_position.y, req.goal_position.z = (float(v) for v in exp.goal)
@@ -339,7 +338,7 @@ class Demo:
         else:
             code = getattr(result, "error_code", None)
             msg = getattr(result, "error_string", "")
-            contacts = int(getattr(result, "contact_count", 0) or 0)
+            contacts = cmsgs    # contacts are on /sim/contacts (the control_msgs result has none)
             ok = state == 3 and code in (0, None)
             if not ok and not msg:
                 msg = f"goal state {state}"

@@ -31,7 +31,7 @@ _TYPE_CACHE = {}
 
 
 def service_type(name):
-    """The service's type (e.g. 'agsim_sim/ResetJoints'), or None if it does not answer."""
+    """The service's type (e.g. 'agsim_msgs/ResetJoints'), or None if it does not answer."""
     import rosservice
     if name in _TYPE_CACHE:
         return _TYPE_CACHE[name]
@@ -45,7 +45,7 @@ def service_type(name):
 
 
 def find_services(type_prefix):
-    """{service name: type} of every service whose type starts with ``type_prefix`` (e.g. 'agsim_planning/')."""
+    """{service name: type} of every service whose type starts with ``type_prefix`` (e.g. 'agsim_msgs/Plan')."""
     found = {}
     for s in _service_names():
         if s.endswith("/get_loggers") or s.endswith("/set_logger_level"):
@@ -126,8 +126,8 @@ class SimClient:
 
     def __init__(self, action=SIM_ACTION, reset=SIM_RESET):
         import actionlib
-        from agsim_sim.msg import FollowJointTrajectoryAction
-        from agsim_sim.srv import ResetJoints
+        from control_msgs.msg import FollowJointTrajectoryAction
+        from agsim_msgs.srv import ResetJoints
         import rospy
         self.reset_srv = rospy.ServiceProxy(reset, ResetJoints)
         self.client = actionlib.SimpleActionClient(action, FollowJointTrajectoryAction)
@@ -162,7 +162,7 @@ class SimClient:
     def step(self, steps):
         """Advance the paused simulation (new stamps for tf); False when not possible."""
         import rospy
-        from agsim_sim.srv import StepSimulation
+        from agsim_msgs.srv import StepSimulation
         try:
             return bool(rospy.ServiceProxy("/sim/step", StepSimulation)(steps=int(steps)).success)
         except (rospy.ServiceException, rospy.ROSException):
@@ -182,13 +182,13 @@ class SimClient:
         """
         import rospy
         from actionlib_msgs.msg import GoalStatus
-        from agsim_sim.msg import FollowJointTrajectoryGoal
+        from control_msgs.msg import FollowJointTrajectoryGoal
         goal = FollowJointTrajectoryGoal()
         goal.trajectory = trajectory_msg(names, t, q, qd, qdd)
         if goal_time_tolerance is not None:
             goal.goal_time_tolerance = rospy.Duration.from_sec(goal_time_tolerance)
         if no_path_tolerance:   # JointTolerance < 0 removes the controller's path tolerance of that joint
-            from agsim_sim.msg import JointTolerance
+            from control_msgs.msg import JointTolerance
             goal.path_tolerance = [JointTolerance(name=n, position=-1.0, velocity=-1.0, acceleration=0.0)
                                    for n in names]
         t0 = time.time()

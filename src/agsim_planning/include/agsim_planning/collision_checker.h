@@ -26,7 +26,7 @@ namespace agsim_planning
 struct WorldObstacle
 {
   std::string name;
-  ShapeType type = ShapeType::Box;  // Box (dims = sizes) or Sphere (dims[0] = radius)
+  ShapeType type = ShapeType::Box;  // Box (dims = sizes), Sphere (dims[0] = radius), Cylinder (radius, length; axis z)
   Eigen::Vector3d dims = Eigen::Vector3d::Zero();
   Eigen::Vector3d position = Eigen::Vector3d::Zero();
   Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();

@@ -106,7 +106,7 @@ def node_rtf(seconds, model, q_goal, node_args=(), rsp=False, observe_js=False, 
     from sensor_msgs.msg import JointState
     from std_srvs.srv import Empty
     from trajectory_msgs.msg import JointTrajectory as TrajMsg, JointTrajectoryPoint
-    from agsim_sim.srv import StepSimulation
+    from agsim_msgs.srv import StepSimulation
 
     env = dict(os.environ)
     script = os.path.normpath(os.path.join(os.path.dirname(__file__), "..", "..", "scripts", "sim_node"))

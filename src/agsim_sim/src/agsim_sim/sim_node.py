@@ -4,8 +4,8 @@ Gazebo + gazebo_ros_control + effort_controllers/JointTrajectoryController, as o
 - publishes /clock (sim time; other nodes use use_sim_time), /joint_states (position, velocity,
   effort; /joint_state_controller/publish_rate, 50 Hz), <controller>/state, /sim/contacts;
 - <controller>/command (trajectory_msgs/JointTrajectory), <controller>/follow_joint_trajectory
-  (agsim_sim/FollowJointTrajectory action, control_msgs' fields + contact_count; feedback at
-  action_monitor_rate);
+  (control_msgs/FollowJointTrajectory action; feedback at action_monitor_rate; contacts are on
+  /sim/contacts, not in the result);
 - services /sim/reset (ResetJoints), /sim/pause, /sim/unpause (std_srvs/Empty), /sim/step.
 All simulation work happens in the main loop's thread; callbacks queue requests and wait for it.
 Parameters (private): real_time_factor (1.0 = wall clock, 0 = as fast as possible), gravity (true),
@@ -31,15 +31,16 @@ from actionlib_msgs.msg import GoalStatus
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Empty, EmptyResponse
+from control_msgs.msg import (FollowJointTrajectoryAction, FollowJointTrajectoryFeedback,
+                              FollowJointTrajectoryResult, JointTrajectoryControllerState)
 from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg, JointTrajectoryPoint
 
 from agsim_description import config_dir, load_model, urdf_path
 from agsim_sim import trajectory as tj
 from agsim_sim.controller import Goal, JointToleranceSpec
-from agsim_sim.msg import (Contact, Contacts, FollowJointTrajectoryAction, FollowJointTrajectoryFeedback,
-                           FollowJointTrajectoryResult, JointTrajectoryControllerState)
+from agsim_msgs.msg import Contact, Contacts
+from agsim_msgs.srv import ResetJoints, ResetJointsResponse, StepSimulation, StepSimulationResponse
 from agsim_sim.sim import Simulator
-from agsim_sim.srv import (ResetJoints, ResetJointsResponse, StepSimulation, StepSimulationResponse)
 from agsim_sim.trajectory import JointTrajectory, TrajectoryError, TrajectoryPoint
 
 
@@ -154,7 +155,7 @@ class SimNode:
 
     def add_extra_interfaces(self):
         """Hook for further services (e.g. the plan validator); runs before the action server starts."""
-        try:  # the plan validator's service /sim/validate_trajectory (agsim_sim/ValidateTrajectory)
+        try:  # the plan validator's service /sim/validate_trajectory (agsim_msgs/ValidateTrajectory)
             from agsim_sim.validate.service import ValidateService
             self.validator = ValidateService(self.model, current_positions=lambda: self.sim.q.copy())
             self.services.append(self.validator.advertise("/sim/validate_trajectory"))
@@ -251,7 +252,7 @@ class SimNode:
             return
         if goal.code is None:
             goal.code = code
-        res = FollowJointTrajectoryResult(error_code=code, error_string=message, contact_count=goal.contact_count)
+        res = FollowJointTrajectoryResult(error_code=code, error_string=message)
         status = gh.get_goal_status().status
         if status not in (GoalStatus.ACTIVE, GoalStatus.PREEMPTING, GoalStatus.PENDING, GoalStatus.RECALLING):
             return

@@ -8,8 +8,8 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from agsim_description import load_model
 from agsim_sim.execute import min_jerk, position_ik
-from agsim_sim.msg import FollowJointTrajectoryAction, FollowJointTrajectoryGoal, JointTolerance
-from agsim_sim.srv import ResetJoints
+from agsim_msgs.srv import ResetJoints
+from control_msgs.msg import FollowJointTrajectoryAction, FollowJointTrajectoryGoal, JointTolerance
 
 MODEL = load_model()
 CFG = MODEL.config

@@ -17,7 +17,7 @@ from trajectory_msgs.msg import JointTrajectory
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import sim_test_util as u  # noqa: E402
 
-from agsim_sim.msg import FollowJointTrajectoryResult as R  # noqa: E402
+from control_msgs.msg import FollowJointTrajectoryResult as R  # noqa: E402
 
 
 def bad_cases():

@@ -17,7 +17,7 @@ from std_srvs.srv import Empty
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import sim_test_util as u  # noqa: E402
 
-from agsim_sim.srv import StepSimulation  # noqa: E402
+from agsim_msgs.srv import StepSimulation  # noqa: E402
 
 
 class TestRealTime(unittest.TestCase):

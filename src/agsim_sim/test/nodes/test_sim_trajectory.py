@@ -16,7 +16,8 @@ from actionlib_msgs.msg import GoalStatus
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import sim_test_util as u  # noqa: E402
 
-from agsim_sim.msg import Contacts, FollowJointTrajectoryResult  # noqa: E402
+from agsim_msgs.msg import Contacts  # noqa: E402
+from control_msgs.msg import FollowJointTrajectoryResult  # noqa: E402
 
 EE_TOLERANCE = 0.005
 
@@ -38,10 +39,11 @@ class TestSimTrajectory(unittest.TestCase):
 
     def test_1_thesis_trajectory(self):
         self.sim.reset(u.START)
+        del self.contacts[:]
         state, res = self.sim.run(u.goal_msg(u.min_jerk_msg(u.START, u.goal_configuration(), 5.0)))
         self.assertEqual(state, GoalStatus.SUCCEEDED, res.error_string)
         self.assertEqual(res.error_code, FollowJointTrajectoryResult.SUCCESSFUL)
-        self.assertEqual(res.contact_count, 0)
+        self.assertEqual(self.contacts, [], "contacts on /sim/contacts during the thesis trajectory")
         self.assertGreater(len(self.sim.feedback), 50, "action feedback at action_monitor_rate (20 Hz)")
         self.assertEqual(list(self.sim.feedback[-1].joint_names), u.NAMES)
         rospy.sleep(1.0)     # sim time: let tf catch up with the held final pose
@@ -76,8 +78,8 @@ class TestSimTrajectory(unittest.TestCase):
         del self.contacts[:]
         g = u.goal_msg(u.min_jerk_msg(above, into, 3.0, 16), path_tol={j: -1.0 for j in u.NAMES}, goal_time=0.5)
         state, res = self.sim.run(g)
-        self.assertGreater(res.contact_count, 0, res.error_string)
         rospy.sleep(0.2)
+        self.assertTrue(self.contacts, res.error_string)
         self.assertTrue(any(c.link_b == "tank" for c in self.contacts), "no contact with the tank published")
         self.sim.reset(u.START)
 

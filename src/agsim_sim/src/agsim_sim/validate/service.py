@@ -1,4 +1,4 @@
-"""ROS adapter: the ``validate_trajectory`` service (agsim_sim/ValidateTrajectory).
+"""ROS adapter: the ``validate_trajectory`` service (agsim_msgs/ValidateTrajectory).
 
 In the simulator node: ``ValidateService(current_positions=callable).advertise("~validate_trajectory")``;
 standalone: ``rosrun agsim_sim validate --serve``. Parameters (under the node's private namespace):
@@ -52,13 +52,13 @@ class ValidateService:
             return rep.passed, rep.verdict, list(rep.reasons), text
 
     def handle(self, req):
-        from agsim_sim.srv import ValidateTrajectoryResponse
+        from agsim_msgs.srv import ValidateTrajectoryResponse
         passed, verdict, reasons, text = self.validate(req.trajectory, req.dynamic)
         return ValidateTrajectoryResponse(passed=passed, verdict=verdict, reasons=reasons, report_json=text)
 
     def advertise(self, name="~validate_trajectory"):
         import rospy
-        from agsim_sim.srv import ValidateTrajectory
+        from agsim_msgs.srv import ValidateTrajectory
         self._read_params()
         self.service = rospy.Service(name, ValidateTrajectory, self.handle)
         return self.service

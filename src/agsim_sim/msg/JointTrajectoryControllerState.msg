@@ -1,6 +1,0 @@
-# As control_msgs/JointTrajectoryControllerState
-Header header
-string[] joint_names
-trajectory_msgs/JointTrajectoryPoint desired
-trajectory_msgs/JointTrajectoryPoint actual
-trajectory_msgs/JointTrajectoryPoint error
