@@ -6,7 +6,9 @@ Gazebo + gazebo_ros_control + effort_controllers/JointTrajectoryController, as o
 - <controller>/command (trajectory_msgs/JointTrajectory), <controller>/follow_joint_trajectory
   (control_msgs/FollowJointTrajectory action; feedback at action_monitor_rate; contacts are on
   /sim/contacts, not in the result);
-- services /sim/reset (ResetJoints), /sim/pause, /sim/unpause (std_srvs/Empty), /sim/step.
+- services /sim/reset (ResetJoints), /sim/pause, /sim/unpause (std_srvs/Empty), /sim/step;
+- /sim/status (agsim_msgs/SimStatus) on a WALL-clock timer (~status_rate, 1 Hz) in every state: a paused
+  simulation publishes neither /clock nor /joint_states, so clients (agsim_sim.executor) judge liveness here.
 All simulation work happens in the main loop's thread; callbacks queue requests and wait for it.
 Parameters (private): real_time_factor (1.0 = wall clock, 0 = as fast as possible), gravity (true),
 physics_step (0.001 s), gravity_compensation (true), gravity_comp_every (1), clock_rate (1000: at
@@ -38,7 +40,7 @@ from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg, JointTraj
 from agsim_description import config_dir, load_model, urdf_path
 from agsim_sim import trajectory as tj
 from agsim_sim.controller import Goal, JointToleranceSpec
-from agsim_msgs.msg import Contact, Contacts
+from agsim_msgs.msg import Contact, Contacts, SimStatus
 from agsim_msgs.srv import ResetJoints, ResetJointsResponse, StepSimulation, StepSimulationResponse
 from agsim_sim.sim import Simulator
 from agsim_sim.trajectory import JointTrajectory, TrajectoryError, TrajectoryPoint
@@ -135,6 +137,7 @@ class SimNode:
         self.add_extra_interfaces()
         self.action.start()
         self._publish()
+        self._start_status(float(rospy.get_param("~status_rate", 1.0)))
         rospy.loginfo("agsim sim: %d joints, dt %.4f s, gravity %s, real_time_factor %s, controller /%s",
                       len(self.names), dt, "on" if gravity else "off", self.rtf or "as fast as possible", self.ns)
 
@@ -328,12 +331,48 @@ class SimNode:
             if not self.paused:
                 return False, "the simulation is running: call /sim/pause first"
             left = int(req.steps)
-            while left > 0:
-                left -= self._advance(left)
+            self.stepping = True
+            try:
+                while left > 0:
+                    left -= self._advance(left)
+            finally:
+                self.stepping = False
             self._publish()
             return True, f"stepped {req.steps} step(s)"
         ok, msg = self.call(job, timeout=max(10.0, req.steps * 0.01))
         return StepSimulationResponse(ok, msg, rospy.Time.from_sec(self.sim.t))
+
+    # ------------------------------------------------------------------ heartbeat
+    def _start_status(self, rate):
+        """Publish /sim/status every 1/rate s of WALL time from a daemon thread (rospy.Timer runs on sim time)."""
+        self.stepping = False
+        self.pub_status = rospy.Publisher("/sim/status", SimStatus, queue_size=1, latch=True)
+        if not (math.isfinite(rate) and rate > 0.0):
+            raise ValueError(f"~status_rate must be > 0 Hz (got {rate})")
+        threading.Thread(target=self._status_loop, args=(1.0 / rate,), name="sim_status", daemon=True).start()
+
+    def _status_loop(self, period):
+        last_wall, last_sim = time.monotonic(), self.sim.t
+        while not rospy.is_shutdown():
+            try:
+                self.pub_status.publish(self._status(last_wall, last_sim))
+            except rospy.ROSException:     # shutting down
+                return
+            last_wall, last_sim = time.monotonic(), self.sim.t
+            time.sleep(period)
+
+    def _status(self, last_wall, last_sim):
+        """SimStatus now; real_time_factor is measured over [last_wall, now]."""
+        m = SimStatus()
+        m.header.stamp = rospy.Time.from_sec(time.time())   # wall time: sim time may stand still
+        m.state = SimStatus.STEPPING if self.stepping else SimStatus.PAUSED if self.paused else SimStatus.RUNNING
+        t = self.sim.t
+        m.sim_time = rospy.Time.from_sec(t)
+        m.steps = int(self.sim.steps)
+        dw = time.monotonic() - last_wall
+        m.real_time_factor = (t - last_sim) / dw if dw > 0.0 else 0.0
+        m.target_real_time_factor = self.rtf
+        return m
 
     # ------------------------------------------------------------------ loop
     def _sync_wall(self):

@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""rostest: real_time_factor 1.0 keeps sim time within 5% of wall time over 5 s; pause, step, unpause.
+"""rostest: real_time_factor 1.0 keeps sim time within 5% of wall time over 5 s; pause, step, unpause;
+/sim/status is a wall-clock heartbeat in every state.
 
 Uses wall time (time.monotonic) for the measurement: rospy time here is sim time.
 """
@@ -17,6 +18,7 @@ from std_srvs.srv import Empty
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import sim_test_util as u  # noqa: E402
 
+from agsim_msgs.msg import SimStatus  # noqa: E402
 from agsim_msgs.srv import StepSimulation  # noqa: E402
 
 
@@ -26,7 +28,9 @@ class TestRealTime(unittest.TestCase):
         rospy.init_node("test_sim_real_time")
         cls.lock = threading.Lock()
         cls.clock = None
+        cls.status = []
         rospy.Subscriber("/clock", Clock, cls._on_clock, queue_size=1)
+        rospy.Subscriber("/sim/status", SimStatus, cls._on_status, queue_size=10)
         for s in ("/sim/pause", "/sim/unpause", "/sim/step"):
             rospy.wait_for_service(s, 30.0)
         cls.pause = rospy.ServiceProxy("/sim/pause", Empty)
@@ -40,6 +44,19 @@ class TestRealTime(unittest.TestCase):
     def _on_clock(cls, msg):
         with cls.lock:
             cls.clock = (time.monotonic(), msg.clock.to_sec())
+
+    @classmethod
+    def _on_status(cls, msg):
+        with cls.lock:
+            cls.status.append((time.time(), msg))
+
+    def statuses(self, wall_s):
+        """The /sim/status messages received during the next ``wall_s`` seconds of wall time."""
+        with self.lock:
+            n = len(self.status)
+        time.sleep(wall_s)
+        with self.lock:
+            return self.status[n:]
 
     def sample(self):
         with self.lock:
@@ -76,6 +93,34 @@ class TestRealTime(unittest.TestCase):
         r = self.step(steps=10)
         self.assertFalse(r.success)
         self.assertIn("pause", r.message)
+
+    def test_3_status_heartbeat_in_every_state(self):
+        dt = 0.001  # ~physics_step default
+        running = self.statuses(2.6)
+        self.assertGreaterEqual(len(running), 2, "no 1 Hz /sim/status while running")
+        for recv, m in running:
+            self.assertEqual(m.state, SimStatus.RUNNING)
+            self.assertLess(abs(m.header.stamp.to_sec() - recv), 1.0, "header.stamp is not wall time")
+            self.assertAlmostEqual(m.steps * dt, m.sim_time.to_sec(), places=6)
+            self.assertEqual(m.target_real_time_factor, 1.0)
+        self.assertGreater(running[-1][1].steps, running[0][1].steps)
+        self.assertGreater(running[-1][1].real_time_factor, 0.0)
+        self.pause()
+        try:
+            time.sleep(1.2)
+            paused = self.statuses(2.6)
+            self.assertGreaterEqual(len(paused), 2, "a paused simulation must still publish /sim/status")
+            self.assertTrue(all(m.state == SimStatus.PAUSED for _, m in paused), [m.state for _, m in paused])
+            self.assertEqual(len({m.sim_time.to_sec() for _, m in paused}), 1, "sim time moved while paused")
+            self.assertTrue(all(m.real_time_factor == 0.0 for _, m in paused))
+            stamps = [m.header.stamp.to_sec() for _, m in paused]
+            self.assertGreater(stamps[-1], stamps[0], "paused heartbeat stamps must advance (wall time)")
+            r = self.step(steps=100)
+            self.assertTrue(r.success, r.message)
+            _, last = self.statuses(1.5)[-1]
+            self.assertAlmostEqual(last.sim_time.to_sec(), r.sim_time.to_sec(), places=6)
+        finally:
+            self.unpause()
 
 
 if __name__ == "__main__":
