@@ -71,6 +71,8 @@ install(TARGETS ${PROJECT_NAME}_bench ${PROJECT_NAME}_core ${PROJECT_NAME}_node
 )
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(DIRECTORY launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+# plan and go in one call: this node plans, agsim_sim.executor executes
+catkin_install_python(PROGRAMS scripts/plan_and_go DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)

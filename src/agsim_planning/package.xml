@@ -30,8 +30,9 @@
   <depend>yaml-cpp</depend>
 
   <exec_depend>agsim_description</exec_depend>
+  <exec_depend>agsim_sim</exec_depend>
+  <exec_depend>rospy</exec_depend>
 
   <test_depend>rostest</test_depend>
-  <test_depend>rospy</test_depend>
   <test_depend>python3-numpy</test_depend>
 </package>

@@ -11,13 +11,18 @@ catkin_package()
 catkin_install_python(PROGRAMS scripts/bench scripts/sim_node DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 # plan validator (agsim_sim.validate): CLI
 catkin_install_python(PROGRAMS scripts/validate test/validate_service_fuzz DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+# the one executor (agsim_sim.executor): CLI
+catkin_install_python(PROGRAMS scripts/execute DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
   # simulator rostests (test nodes in test/nodes/)
   catkin_install_python(PROGRAMS test/nodes/test_sim_bad_input.py test/nodes/test_sim_real_time.py
-    test/nodes/test_sim_trajectory.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+    test/nodes/test_sim_trajectory.py test/nodes/test_control_msgs_client.py test/nodes/test_executor.py
+    DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
   add_rostest(test/bad_input.test)
+  add_rostest(test/control_msgs_client.test)
+  add_rostest(test/executor.test)
   add_rostest(test/real_time.test)
   add_rostest(test/trajectory_gravity.test)
   add_rostest(test/trajectory_no_gravity.test)
