@@ -1,0 +1,211 @@
+"""aico_node: AICO planning for the arm-gantry over ROS services (the node behind ``scripts/aico_node``).
+
+Services: ~plan_reach (agsim_msgs/PlanReach), ~plan_tracking (agsim_msgs/PlanTracking).
+Reads /joint_states for the start; on request executes the plan through agsim_sim.executor (the
+control_msgs/FollowJointTrajectory servers of ~controller_list, default the simulator's
+/arm_gantry_controller/follow_joint_trajectory) and reports the executed end-effector error (FK of the
+final measured joint state) and the executor's outcome.
+Parameters: ~default_T (100), ~default_h (0.1), ~time_budget (10 s), ~action_wait (5 s: the executor's
+wait for the action servers), ~goal_time (goal_time_tolerance of the executed goal; 0, the default, keeps
+the controller's constraints/goal_time),
+~reach_tolerance (0.02 m: a planned final error above it reports status not_reached).
+Bad requests get success = false, status invalid_request and a message naming the field; a plan
+that ends farther than ~reach_tolerance from the goal reports not_reached, one that exceeds a joint
+velocity limit velocity_limit_violated (and is not executed).
+"""
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # small matrices: BLAS threads only contend
+
+import math  # noqa: E402
+import threading  # noqa: E402
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
+import rospy  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint  # noqa: E402
+
+from agsim_aico import AICO, arm  # noqa: E402
+from agsim_aico.experiments.definitions import ARM_OPTIONS  # noqa: E402
+from agsim_aico.timing import retime  # noqa: E402
+from agsim_aico.requests import finite_vector, joint_start_error, workspace_distance  # noqa: E402
+from agsim_msgs.srv import PlanReach, PlanReachResponse, PlanTracking, PlanTrackingResponse  # noqa: E402
+from agsim_description import load_model  # noqa: E402
+
+
+class AicoNode:
+    def __init__(self):
+        self.robot = load_model()
+        self.T = int(rospy.get_param("~default_T", arm.T_DEFAULT))
+        self.h = float(rospy.get_param("~default_h", arm.H_STEP_DEFAULT))
+        self.time_budget = float(rospy.get_param("~time_budget", 10.0))
+        self.action_wait = float(rospy.get_param("~action_wait", 5.0))
+        self.goal_time = float(rospy.get_param("~goal_time", 0.0))
+        self.reach_tol = float(rospy.get_param("~reach_tolerance", 0.02))
+        self.lock = threading.Lock()
+        self.joint_state, self.joint_stamp = None, 0.0
+        from agsim_sim.executor import Executor
+        self.executor = Executor(server_wait=self.action_wait)
+        rospy.Subscriber("/joint_states", JointState, self.on_joint_state, queue_size=5)
+        rospy.Service("~plan_reach", PlanReach, self.plan_reach)
+        rospy.Service("~plan_tracking", PlanTracking, self.plan_tracking)
+        rospy.loginfo("aico_node ready (T %d, h %.3f s)", self.T, self.h)
+
+    # ---- state ------------------------------------------------------------------------------
+    def on_joint_state(self, msg):
+        pos = dict(zip(msg.name, msg.position))
+        if all(n in pos for n in self.robot.joint_names):
+            with self.lock:
+                self.joint_state = np.array([pos[n] for n in self.robot.joint_names])
+                self.joint_stamp = time.monotonic()
+
+    def start_state(self, start):
+        if len(start):
+            err = joint_start_error(self.robot, start)
+            return (None, err) if err else (np.array(start, float), None)
+        with self.lock:
+            q = None if self.joint_state is None else self.joint_state.copy()
+        if q is None:
+            return None, "start: no /joint_states received yet (or pass start explicitly)"
+        return np.clip(q, self.robot.lower, self.robot.upper), None
+
+    def H(self, H_diag):
+        if not len(H_diag):
+            return None, None
+        err = finite_vector("H_diag", H_diag, self.robot.n, positive=True)
+        return (None, err) if err else (np.diag(np.asarray(H_diag, float)), None)
+
+    # ---- services ---------------------------------------------------------------------------
+    def plan_reach(self, req):
+        resp = PlanReachResponse(executed_ee_error=float("nan"))
+        goal = np.array([req.goal.x, req.goal.y, req.goal.z])
+        T = self.T if req.T == 0 else req.T
+        h = self.h if req.h == 0 else req.h
+        err = (finite_vector("goal", goal) or (f"T: must be >= 1, got {req.T}" if T < 1 else None)
+               or (f"h: must be finite and > 0, got {req.h}" if not (math.isfinite(h) and h > 0) else None)
+               or finite_vector("rho_path", [req.rho_path]) or finite_vector("rho_final", [req.rho_final])
+               or finite_vector("time_budget", [req.time_budget]))
+        if err is None and T > 5000:
+            err = f"T: at most 5000 steps, got {T}"
+        if err is None:
+            far = workspace_distance(self.robot, goal)
+            if far > 0:
+                err = f"goal: unreachable, {far:.2f} m beyond the arm's reach from any gantry position"
+        q0, e2 = self.start_state(req.start) if err is None else (None, None)
+        H, e3 = self.H(req.H_diag) if err is None and e2 is None else (None, None)
+        err = err or e2 or e3
+        if err:
+            return self.refuse(resp, err)
+        rho_path = 1e-3 if req.rho_path < 0 else req.rho_path
+        rho_final = 1e3 if req.rho_final <= 0 else req.rho_final
+        budget = self.time_budget if req.time_budget <= 0 else req.time_budget
+        prob = arm.reach_problem(self.robot, goal, T=T, h=h, H=H, rho_path=rho_path, rho_final=rho_final, q0=q0)
+        res = AICO(prob, **ARM_OPTIONS, time_budget=budget).solve()
+        X = res.trajectory
+        resp.final_ee_error = float(np.linalg.norm(self.robot.fk(X[-1]) - goal))
+        self.fill(resp, res, X, h, retimed=True)
+        if resp.final_ee_error > self.reach_tol:
+            resp.message = f"planned end effector ends {resp.final_ee_error:.3f} m from the goal; " + resp.message
+            if resp.success:
+                resp.success, resp.status = False, "not_reached"
+        if req.execute and resp.success:
+            self.execute(resp, X, h, goal, retimed=True)
+        rospy.loginfo("plan_reach: %s, %s", resp.status, resp.message)
+        return resp
+
+    def plan_tracking(self, req):
+        resp = PlanTrackingResponse(executed_ee_error=float("nan"))
+        ref = np.array([[p.x, p.y, p.z] for p in req.reference]).reshape(-1, 3)
+        h = self.h if req.h == 0 else req.h
+        err = None
+        if len(ref) < 2:
+            err = f"reference: needs at least 2 points (t = 0..T, T >= 1), got {len(ref)}"
+        err = (err or finite_vector("reference", ref) or finite_vector("rho", [req.rho])
+               or (f"h: must be finite and > 0, got {req.h}" if not (math.isfinite(h) and h > 0) else None)
+               or finite_vector("time_budget", [req.time_budget]))
+        if err is None and len(ref) > 5001:
+            err = f"reference: at most 5001 points, got {len(ref)}"
+        if err is None:
+            far = max(workspace_distance(self.robot, p) for p in ref)
+            if far > 0:
+                err = f"reference: unreachable, a point lies {far:.2f} m beyond the arm's reach"
+        q0, e2 = self.start_state(req.start) if err is None else (None, None)
+        H, e3 = self.H(req.H_diag) if err is None and e2 is None else (None, None)
+        err = err or e2 or e3
+        if err:
+            return self.refuse(resp, err)
+        rho = 1e4 if req.rho <= 0 else req.rho
+        budget = self.time_budget if req.time_budget <= 0 else req.time_budget
+        prob = arm.tracking_problem(self.robot, ref, h=h, H=H, rho=rho, q0=q0)
+        res = AICO(prob, **ARM_OPTIONS, time_budget=budget).solve()
+        X = res.trajectory
+        P = np.array([self.robot.fk(q) for q in X])
+        e = np.linalg.norm(P - ref, axis=1)
+        resp.max_tracking_error, resp.rms_tracking_error = float(e.max()), float(np.sqrt(np.mean(e ** 2)))
+        self.fill(resp, res, X, h)
+        if req.execute and resp.success:
+            self.execute(resp, X, h, ref[-1])
+        rospy.loginfo("plan_tracking: %s, %s", resp.status, resp.message)
+        return resp
+
+    # ---- helpers ----------------------------------------------------------------------------
+    def refuse(self, resp, err):
+        resp.success, resp.status, resp.message = False, "invalid_request", err
+        rospy.logwarn("refused request: %s", err)
+        return resp
+
+    def fill(self, resp, res, X, h, retimed=False):
+        resp.trajectory = self.to_msg(X, h, retimed)
+        resp.cost, resp.sweeps, resp.solve_time = float(res.cost), int(res.sweeps), float(res.solve_time)
+        resp.status = res.status
+        resp.success = bool(np.all(np.isfinite(X)))
+        viol = {k: v for k, v in res.violations.items() if v > 0 and not k.startswith("raw")}
+        resp.message = res.reason + (f"; violations {viol}" if viol else "")
+        if viol.get("velocity_limit", 0.0) > 0:  # never hand out (or execute) a plan faster than the joints
+            resp.success, resp.status = False, "velocity_limit_violated"
+            resp.message = (f"plan exceeds a joint velocity limit by {viol['velocity_limit']:.3f} (m or rad)/s: "
+                            f"increase T or h; " + resp.message)
+
+    def to_msg(self, X, h, retimed=False):
+        """The plan as a JointTrajectory. ``retimed`` (reaching): start and end at rest within the joint
+        acceleration limits (agsim_aico.timing.retime, positions, velocities and accelerations); else
+        AICO's own clock t = k h (tracking: the reference fixes the timing) with forward-difference
+        velocities."""
+        msg = JointTrajectory()
+        msg.header.stamp = rospy.Time.now()
+        msg.joint_names = list(self.robot.joint_names)
+        if retimed:
+            t, V, A = retime(X, h, self.robot.config.max_acceleration(), self.robot.velocity_limit)
+        else:
+            t = np.arange(len(X)) * h
+            V = np.vstack([np.diff(X, axis=0) / h, np.zeros((1, X.shape[1]))])
+            A = None
+        for k, (q, v) in enumerate(zip(X, V)):
+            p = JointTrajectoryPoint(positions=q.tolist(), velocities=v.tolist(),
+                                     time_from_start=rospy.Duration.from_sec(float(t[k])))
+            if A is not None:
+                p.accelerations = A[k].tolist()
+            msg.points.append(p)
+        return msg
+
+    def execute(self, resp, X, h, target, retimed=False):
+        """Execute the plan through agsim_sim.executor; the outcome goes into the response."""
+        traj = self.to_msg(X, h, retimed)
+        traj.header.stamp = rospy.Time(0)  # start now
+        out = self.executor.execute(traj, goal_time_tolerance=self.goal_time)
+        names = list(self.robot.joint_names)
+        if len(out.final_positions) == len(names) and out.joint_names == names:
+            resp.executed_ee_error = float(np.linalg.norm(self.robot.fk(np.asarray(out.final_positions)) - target))
+        if not out.success:
+            resp.success, resp.status = False, "execution_failed"
+            resp.message += f"; execution: {out.error_name} {out.error_string}".rstrip()
+        else:
+            resp.message += (f"; executed, end-effector error {resp.executed_ee_error:.4f} m; "
+                             f"contacts {out.contacts}; {out.wall_time:.2f} s wall")
+
+
+def main():
+    rospy.init_node("aico_node")
+    AicoNode()
+    rospy.spin()
