@@ -3,9 +3,10 @@
 Starts a private rosmaster on a free port, robot_state_publisher, the simulator (as fast as possible,
 paused between runs), the planning node (RRT) and the AICO node, Xvfb + RViz; then for every
 experiment plans with AICO (and RRT where the thesis compares), executes each plan through the
-controller's FollowJointTrajectory action with a rosbag recording, captures RViz snapshots, draws the
-figures and writes ``report.md`` / ``report.html`` / ``results.json``. Every child process is stopped on
-exit, Ctrl-C or failure. One failing experiment (or missing node) is reported and the rest still run.
+controller's FollowJointTrajectory action (agsim_sim.executor) with a rosbag recording, captures RViz
+snapshots, draws the figures and writes ``report.md`` / ``report.html`` / ``results.json``. Every child
+process is stopped on exit, Ctrl-C or failure. One failing experiment (or missing node) is reported and
+the rest still run.
 """
 import argparse
 import os
@@ -52,6 +53,7 @@ class Demo:
         self.runs = {}                # (number, planner) -> run dict
         self.aico_cache = {}
         self.sim = None
+        self.executor = None
         self.rviz = None
         self.rviz_kind = None
         self.xvfb = None
@@ -102,16 +104,22 @@ class Demo:
         # simulator
         if started["sim"]:
             try:
+                from agsim_sim.executor import Executor
                 self.sim = ros_io.SimClient()
                 ok = self.sim.wait(self.a.node_timeout, self.alive("sim"))
+                if ok:
+                    self.executor = Executor(server_wait=self.a.node_timeout)
+                    missing = self.executor.wait_for_servers([c.action for c in self.executor.controllers],
+                                                             self.a.node_timeout)
+                    ok = not missing
             except ImportError as e:
-                ok, started["sim"] = False, f"agsim_sim messages missing ({e})"
+                ok, started["sim"] = False, f"agsim_sim / agsim_msgs missing ({e})"
             if not ok:
                 self.sim = None
             self.component("simulator", ok, started["sim"] if ok else f"{started['sim']}: no action server / "
-                           "/sim/reset within the timeout; runs use agsim_sim.execute in-process")
+                           "/sim/reset within the timeout; plans are not executed")
         else:
-            self.component("simulator", False, "agsim_sim sim_node not built; runs use agsim_sim.execute in-process")
+            self.component("simulator", False, "agsim_sim sim_node not built; plans are not executed")
         # planners (found by service type, whatever their names)
         want = ["agsim_msgs/PlanToPosition", "agsim_msgs/PlanCartesianPath"]
         if started["planning"]:
@@ -300,7 +308,7 @@ class Demo:
     def execute(self, plan, tag):
         """Execute and record; a path-tolerance abort is retried once without path tolerance (both reported)."""
         if self.sim is None:
-            return self.execute_offline(plan)
+            raise RuntimeError("no simulator: the plan is not executed")
         first = self.execute_once(plan, tag)
         if first.success or first.error_code != -4 or self.a.strict_tolerance:
             return first
@@ -319,42 +327,21 @@ class Demo:
             time.sleep(0.3)
             self.sim.reset(self.names, X.START)
             time.sleep(0.2)
-            timeout = max(60.0, 15.0 * float(plan.t[-1]) + 30.0)
-            state, result, wall = self.sim.execute(plan.joint_names, plan.t, plan.q, plan.velocities_or_differences(),
-                                                   plan.qdd, timeout=timeout,
-                                                   goal_time_tolerance=self.a.goal_time,
-                                                   no_path_tolerance=no_path_tolerance,
-                                                   on_active=lambda: self.sim.pause(False))
+            traj = ros_io.trajectory_msg(plan.joint_names, plan.t, plan.q, plan.velocities_or_differences(), plan.qdd)
+            free = {n: -1.0 for n in plan.joint_names} if no_path_tolerance else None   # < 0 removes a tolerance
+            out = self.executor.execute(traj, goal_time_tolerance=self.a.goal_time or 0.0, path_tolerance=free,
+                                        on_active=lambda: self.sim.pause(False))
             time.sleep(0.1)
             self.sim.pause(True)
             time.sleep(0.3)
         finally:
             rec.stop()
-        t, q, ee, bag_result, cmsgs, pairs, counts = record.read_bag(bag, self.names, self.fk)
-        if result is None:
-            result = bag_result
-        if state is None:
-            ok, code, msg, contacts = False, None, f"no result within {timeout:.0f} s (wall)", 0
-        else:
-            code = getattr(result, "error_code", None)
-            msg = getattr(result, "error_string", "")
-            contacts = cmsgs    # contacts are on /sim/contacts (the control_msgs result has none)
-            ok = state == 3 and code in (0, None)
-            if not ok and not msg:
-                msg = f"goal state {state}"
-        return record.Execution("sim_node FollowJointTrajectory action", t, q, ee, ok, code, msg, contacts, cmsgs,
-                                pairs, wall, bag, counts)
-
-    def execute_offline(self, plan):
-        from agsim_sim.execute import execute_trajectory
-        t0 = time.time()
-        r = execute_trajectory(plan.joint_names, plan.t, plan.q, plan.velocities_or_differences(), plan.qdd,
-                               start=X.START, record_every=20)
-        idx = [r.joint_names.index(n) for n in self.names]
-        pairs = sorted({f"{a}-{b}" for _, a, b, _ in r.contacts})
-        return record.Execution("agsim_sim.execute (in-process, no sim_node)", r.t, r.q[:, idx], r.ee,
-                                r.success, r.error_code, r.error_string, r.contact_count, len(r.contacts), pairs,
-                                time.time() - t0)
+        t, q, ee, _, cmsgs, pairs, counts = record.read_bag(bag, self.names, self.fk)
+        self.log(f"  executor: {out.summary()}")
+        code = out.error_code if out.error_code > -100 else None   # < -99: the executor's own (no server result)
+        msg = out.error_string or ("" if out.success else out.error_name)
+        return record.Execution("agsim_sim.executor -> sim_node FollowJointTrajectory", t, q, ee, out.success, code,
+                                msg, out.contact_onsets, cmsgs, pairs or out.contact_pairs, out.wall_time, bag, counts)
 
     # ------------------------------------------------------------------ one experiment
     def get_run(self, exp, planner):

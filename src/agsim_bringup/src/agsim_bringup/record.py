@@ -1,4 +1,4 @@
-"""One executed run (from a rosbag or from the ROS-free executor) as arrays, and its figures of merit."""
+"""One executed run (agsim_sim.executor + its rosbag) as arrays, and its figures of merit."""
 import json
 from dataclasses import dataclass, field
 from typing import List, Optional
@@ -11,14 +11,14 @@ from agsim_bringup import metrics
 @dataclass
 class Execution:
     """What the simulator did with a plan. t from the start of the trajectory (s), q in model order."""
-    source: str                     # "sim_node action" or "agsim_sim.execute (in-process)"
+    source: str                     # who executed it (agsim_sim.executor -> the action server)
     t: np.ndarray
     q: np.ndarray
     ee: np.ndarray
     success: bool
     error_code: Optional[int] = None
     error_string: str = ""
-    contact_count: int = 0
+    contact_count: int = 0          # contact onsets on /sim/contacts during the goal (agsim_sim.executor)
     contact_messages: int = 0       # /sim/contacts messages with at least one contact
     contact_pairs: List[str] = field(default_factory=list)
     wall_time: float = float("nan")

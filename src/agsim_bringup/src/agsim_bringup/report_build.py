@@ -173,7 +173,7 @@ def metric_rows(res):
         ("solver time", "solve_time_s", lambda v: fmt(v, "s")),
         ("AICO sweeps / final cost", "cost_history",
          lambda v: f"{len(v) - 1} / {fmt(v[-1])}" if v else "n/a"),
-        ("contacts (action result / contact messages)", "contact_count", None),
+        ("contacts (onsets seen by the executor / contact messages)", "contact_count", None),
         ("controller result", "error_code", None),
     ]
     header = ["metric"] + [c[0] for c in cols]

@@ -122,26 +122,21 @@ def trajectory_arrays(msg):
 
 
 class SimClient:
-    """The simulator node's reset service and FollowJointTrajectory action."""
+    """The simulator node's control services: reset, pause, step. Execution is agsim_sim.executor's."""
 
-    def __init__(self, action=SIM_ACTION, reset=SIM_RESET):
-        import actionlib
-        from control_msgs.msg import FollowJointTrajectoryAction
+    def __init__(self, reset=SIM_RESET):
         from agsim_msgs.srv import ResetJoints
         import rospy
         self.reset_srv = rospy.ServiceProxy(reset, ResetJoints)
-        self.client = actionlib.SimpleActionClient(action, FollowJointTrajectoryAction)
-        self.action = action
 
     def wait(self, timeout, alive=None):
-        """True when the action server and the reset service are up (wall-clock timeout)."""
+        """True when the reset service is up (wall-clock timeout)."""
         import rospy
         deadline = time.time() + timeout
         while time.time() < deadline and (alive is None or alive()):
             try:
                 self.reset_srv.wait_for_service(timeout=0.5)
-                if self.client.wait_for_server(rospy.Duration(0.5)):
-                    return True
+                return True
             except rospy.ROSException:
                 pass
             except rospy.ROSInterruptException:
@@ -173,41 +168,6 @@ class SimClient:
         if not r.success:
             raise RuntimeError(f"/sim/reset refused: {r.message}")
         return r.message
-
-    def execute(self, names, t, q, qd=None, qdd=None, timeout=120.0, goal_time_tolerance=None, on_active=None,
-                no_path_tolerance=False):
-        """Send the trajectory and wait (wall clock) for the result; returns (state, result or None, wall s).
-
-        ``on_active()`` is called once the goal is accepted (the demo unpauses the simulator there).
-        """
-        import rospy
-        from actionlib_msgs.msg import GoalStatus
-        from control_msgs.msg import FollowJointTrajectoryGoal
-        goal = FollowJointTrajectoryGoal()
-        goal.trajectory = trajectory_msg(names, t, q, qd, qdd)
-        if goal_time_tolerance is not None:
-            goal.goal_time_tolerance = rospy.Duration.from_sec(goal_time_tolerance)
-        if no_path_tolerance:   # JointTolerance < 0 removes the controller's path tolerance of that joint
-            from control_msgs.msg import JointTolerance
-            goal.path_tolerance = [JointTolerance(name=n, position=-1.0, velocity=-1.0, acceleration=0.0)
-                                   for n in names]
-        t0 = time.time()
-        self.client.send_goal(goal)
-        done = (GoalStatus.SUCCEEDED, GoalStatus.ABORTED, GoalStatus.REJECTED, GoalStatus.PREEMPTED,
-                GoalStatus.RECALLED, GoalStatus.LOST)
-        called = on_active is None
-        while time.time() - t0 < timeout:
-            st = self.client.get_state()
-            if not called and (st != GoalStatus.PENDING or time.time() - t0 > 5.0):
-                on_active()
-                called = True
-            if st in done and st != GoalStatus.LOST:
-                result = self.client.get_result()
-                self.client.stop_tracking_goal()   # no transition callbacks of this goal during the next one
-                return st, result, time.time() - t0
-            time.sleep(0.05)
-        self.client.cancel_goal()
-        return None, None, time.time() - t0
 
 
 def subscribed(node, topic):
