@@ -486,8 +486,8 @@ class Executor:
             out.max_joint_error = float(np.max(np.abs(err)))
             out.ee_error = self._ee_error(names, q_meas, q_plan)
         bad = [p for p in outcome_parts if p.state != "SUCCEEDED" or p.error_code not in (None, SUCCESSFUL)]
-        if bad:
-            p = bad[0]
+        if bad:   # report the part that failed by itself, not one cancelled because of it
+            p = sorted(bad, key=lambda b: b.state in ("PREEMPTED", "RECALLED"))[0]
             code = p.error_code if p.error_code not in (None, SUCCESSFUL) else \
                 {"REJECTED": REJECTED, "ABORTED": ABORTED}.get(p.state, CANCELED)
             out.success, out.error_code, out.error_name = False, code, ERROR_NAMES.get(code, str(code))

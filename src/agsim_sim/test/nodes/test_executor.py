@@ -100,6 +100,65 @@ class TestExecutor(unittest.TestCase):
         self.assertIn("/nobody/follow_joint_trajectory", out.error_string)
         other.close()
 
+    def test_4_split_across_two_controllers(self):
+        """The gantry + SIA10D split (controllers_gantry_sia10d.yaml) against two FollowJointTrajectory servers of
+        this test (the simulator serves all 9 joints in one goal): both parts are sent together with one future
+        start stamp and their own joints; when one aborts, the other is cancelled and the abort is reported."""
+        import actionlib
+        import yaml
+        from control_msgs.msg import FollowJointTrajectoryAction, FollowJointTrajectoryResult
+        with open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "config",
+                               "controllers_gantry_sia10d.yaml"), encoding="utf-8") as f:
+            controllers = ex.parse_controller_list(yaml.safe_load(f)["controller_list"])
+        goals, behaviour = {}, {"sia10d": "succeed"}
+
+        def serve(c):
+            name = c.name
+
+            def cb(goal):
+                goals[name] = (time.monotonic(), goal)
+                if behaviour.get(name) == "abort":
+                    server.set_aborted(FollowJointTrajectoryResult(error_code=-4, error_string="arm: path"))
+                    return
+                deadline = time.monotonic() + 0.5 + goal.trajectory.points[-1].time_from_start.to_sec() / 2
+                while time.monotonic() < deadline:
+                    if server.is_preempt_requested():
+                        server.set_preempted(FollowJointTrajectoryResult(error_string="cancelled"))
+                        return
+                    time.sleep(0.01)
+                server.set_succeeded(FollowJointTrajectoryResult())
+            server = actionlib.SimpleActionServer(c.action, FollowJointTrajectoryAction, cb, auto_start=False)
+            server.start()
+            return server
+        servers = [serve(c) for c in controllers]
+        for name, c in zip(("gantry_controller", "sia10d"), controllers):
+            self.assertEqual(c.name, name)
+        q1 = u.START.copy()
+        q1[0] += 0.2
+        two = ex.Executor(controllers=controllers, status_topic="")
+        out = two.execute(min_jerk(u.START, q1, 2.0))
+        self.assertTrue(out.success, out.summary())
+        self.assertEqual([(p.controller, p.state) for p in out.parts],
+                         [("gantry_controller", "SUCCEEDED"), ("sia10d", "SUCCEEDED")])
+        (t_g, g_g), (t_a, g_a) = goals["gantry_controller"], goals["sia10d"]
+        self.assertLess(abs(t_g - t_a), 0.5, "the parts were not sent together")  # each server takes 1.5 s
+        self.assertEqual(list(g_g.trajectory.joint_names), u.NAMES[:2])
+        self.assertEqual(list(g_a.trajectory.joint_names), u.NAMES[2:])
+        self.assertEqual(g_g.trajectory.header.stamp, g_a.trajectory.header.stamp)
+        self.assertFalse(g_g.trajectory.header.stamp.is_zero(), "several parts need one common start stamp")
+        self.assertEqual(len(g_g.trajectory.points), len(g_a.trajectory.points))
+        self.assertAlmostEqual(g_g.trajectory.points[-1].positions[0], q1[0])
+        behaviour["sia10d"] = "abort"
+        out = two.execute(min_jerk(u.START, q1, 20.0))
+        self.assertFalse(out.success)
+        self.assertEqual(out.error_name, "PATH_TOLERANCE_VIOLATED", out.summary())
+        self.assertIn("sia10d", out.error_string)
+        self.assertEqual(dict((p.controller, p.state) for p in out.parts),
+                         {"gantry_controller": "PREEMPTED", "sia10d": "ABORTED"})
+        self.assertLess(out.wall_time, 5.0, "the gantry part was not cancelled (it would run 10.5 s)")
+        two.close()
+        self.assertEqual(len(servers), 2)
+
     def test_9_simulator_killed_mid_goal(self):
         """Last: it kills the simulator."""
         self.sim.reset(u.START)
