@@ -44,6 +44,10 @@ arm_gantry_controller:
     joint_r:             {trajectory: 0.2,  goal: 0.01}
     joint_b:             {trajectory: 0.2,  goal: 0.01}
     joint_t:             {trajectory: 0.3,  goal: 0.02}
-  stop_on_path_violation: true        # agsim default; the reference controller keeps moving
+  # as ros_controllers: after a path-tolerance violation the goal aborts and execution continues;
+  # true (agsim's opt-in) stops instead
+  stop_on_path_violation: false
+  stop_trajectory_duration: 0.0       # 0: a stop holds the current position; > 0: ramp to rest (s)
+  allow_partial_joints_goal: false
   state_publish_rate: 25
   action_monitor_rate: 20

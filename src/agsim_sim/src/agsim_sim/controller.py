@@ -1,34 +1,34 @@
 """Effort joint trajectory controller, ROS-free, with effort_controllers/JointTrajectoryController semantics.
 
-Per update (one physics step, like gazebo_ros_control's 1 kHz loop): sample the active trajectory
-(``trajectory.py``), effort = velocity_ff * desired_velocity + PID(position error, velocity error)
-(``pid.py``), then check the active goal's tolerances (ros_controllers ``tolerances.h``):
-- while the goal's segments run: path (``trajectory``) tolerances; a violation aborts with
-  PATH_TOLERANCE_VIOLATED and, unlike the reference, holds the current position when
-  ``stop_on_path_violation`` (agsim default true);
-- after the last point: goal tolerances (position per joint, velocity = stopped_velocity_tolerance);
-  success once met, GOAL_TOLERANCE_VIOLATED once ``goal_time`` has passed (0 = wait forever).
-A tolerance of 0 is not enforced. Action goals override per joint (JointTolerance: > 0 replaces,
-< 0 removes, 0 keeps the default) and goal_time_tolerance (> 0 replaces, < 0 removes).
+Split like ros_controllers' joint_trajectory_controller: ``trajectory.py`` (checking, joining,
+sampling the splines), ``tolerances.py`` (tolerances.h), ``hardware_adapter.py`` (effort command:
+PID + velocity feed-forward + gravity compensation). Per update (one physics step, like
+gazebo_ros_control's 1 kHz loop): sample the active trajectory, command the adapter, then check
+the active goal (JointTrajectoryController::update):
+- while the goal's segments run: path tolerances; a violation aborts with PATH_TOLERANCE_VIOLATED
+  and the controller keeps executing (the peer's behaviour); ``stop_on_path_violation`` (opt-in,
+  default false) stops instead;
+- after the last point: per joint, once inside the goal tolerances (position, velocity =
+  stopped_velocity_tolerance) a joint counts as done; SUCCESSFUL when all are; a joint outside them
+  at or after end + goal_time aborts GOAL_TOLERANCE_VIOLATED (goal_time 0: at the end at once), so
+  no goal stays active forever.
+Commands: an empty trajectory stops (topic: always; action: with the right joints, then SUCCEEDS);
+a stop holds the current position (``stop_trajectory_duration`` 0, the default) or ramps the
+desired velocity to 0 over that time (StopTrajectoryBuilder). Config keys as the peer's:
+gains, velocity_ff, constraints, stop_trajectory_duration, allow_partial_joints_goal, plus
+agsim's stop_on_path_violation.
 """
-import math
 from dataclasses import dataclass, field
 from typing import Callable, List, Optional
 
 import numpy as np
 
 from agsim_sim import trajectory as tj
-from agsim_sim.pid import PID
+from agsim_sim.hardware_adapter import EffortAdapter
+from agsim_sim.tolerances import JointToleranceSpec, SegmentTolerances
 from agsim_sim.trajectory import TrajectoryError
 
-
-@dataclass
-class JointToleranceSpec:
-    """As control_msgs/JointTolerance."""
-    name: str
-    position: float = 0.0
-    velocity: float = 0.0
-    acceleration: float = 0.0
+__all__ = ["Goal", "JointToleranceSpec", "JointTrajectoryController"]
 
 
 @dataclass
@@ -45,71 +45,28 @@ class Goal:
     contact_count: int = 0
 
 
-def _enforced(tol):
-    """Tolerance array for comparisons: 0 (not enforced) becomes +inf."""
-    return np.where(tol > 0.0, tol, np.inf)
-
-
-class _Tolerances:
-    __slots__ = ("path_pos", "path_vel", "goal_pos", "goal_vel", "goal_time", "_eff")
-
-    def __init__(self, path_pos, path_vel, goal_pos, goal_vel, goal_time):
-        self.path_pos, self.path_vel = path_pos, path_vel
-        self.goal_pos, self.goal_vel, self.goal_time = goal_pos, goal_vel, goal_time
-        self._eff = None
-
-    def effective(self):
-        """(path_pos, path_vel or None, goal_pos, goal_vel or None) with inf where not enforced."""
-        if self._eff is None:
-            pv = _enforced(self.path_vel)
-            gv = _enforced(self.goal_vel)
-            self._eff = (_enforced(self.path_pos), None if np.isinf(pv).all() else pv,
-                         _enforced(self.goal_pos), None if np.isinf(gv).all() else gv)
-        return self._eff
-
-    def copy(self):
-        return _Tolerances(self.path_pos.copy(), self.path_vel.copy(), self.goal_pos.copy(),
-                           self.goal_vel.copy(), self.goal_time)
-
-
-def _override(value, default):
-    """JointTolerance semantics: > 0 replaces the default, < 0 removes it (0 = not enforced), 0 keeps it."""
-    if value > 0.0:
-        return value
-    if value < 0.0:
-        return 0.0
-    return default
-
-
 class JointTrajectoryController:
     """The JTC over ``joint_names`` (controller order), configured like controllers.yaml."""
 
-    def __init__(self, joint_names, config, limits=None, stop_on_path_violation=None):
+    def __init__(self, joint_names, config, limits=None, stop_on_path_violation=None, adapter=None):
         """``config``: the controller namespace dict (gains, velocity_ff, constraints, ...)."""
         self.joint_names = list(joint_names)
         n = self.n = len(self.joint_names)
-        gains = config.get("gains", {})
-        for j in self.joint_names:
-            if j not in gains:
-                raise ValueError(f"controller config: no gains for joint '{j}'")
-        self.pid = PID.from_gains(self.joint_names, gains)
-        vff = config.get("velocity_ff", {}) or {}
-        self.velocity_ff = np.array([float(vff.get(j, 0.0)) for j in self.joint_names])
-        self._use_vff = bool(np.any(self.velocity_ff != 0.0))
-        c = config.get("constraints", {}) or {}
-        stopped = float(c.get("stopped_velocity_tolerance", 0.01))
-        self.default_tol = _Tolerances(
-            np.array([float(c.get(j, {}).get("trajectory", 0.0)) for j in self.joint_names]), np.zeros(n),
-            np.array([float(c.get(j, {}).get("goal", 0.0)) for j in self.joint_names]), np.full(n, stopped),
-            float(c.get("goal_time", 0.0)))
+        self.adapter = adapter or EffortAdapter(self.joint_names, config)
+        self.default_tol = SegmentTolerances.from_config(config.get("constraints"), self.joint_names)
         if stop_on_path_violation is None:
-            stop_on_path_violation = bool(config.get("stop_on_path_violation", True))
+            stop_on_path_violation = bool(config.get("stop_on_path_violation", False))
         self.stop_on_path_violation = stop_on_path_violation
+        self.stop_trajectory_duration = float(config.get("stop_trajectory_duration", 0.0))
+        if not self.stop_trajectory_duration >= 0.0:
+            raise ValueError(f"stop_trajectory_duration must be >= 0 s (got {self.stop_trajectory_duration})")
+        self.allow_partial_joints_goal = bool(config.get("allow_partial_joints_goal", False))
         self.limits = limits
         self.traj = None
         self.goal = None
         self.tol = self.default_tol
         self.goal_start = self.goal_end = 0.0
+        self._joint_done = np.zeros(n, dtype=bool)
         self.q_des = np.zeros(n)
         self.qd_des = np.zeros(n)
         self.qdd_des = np.zeros(n)
@@ -122,14 +79,38 @@ class JointTrajectoryController:
     def start(self, now, q):
         """Hold the current position (controller start, reset)."""
         self.traj = tj.Trajectory.hold(now, q)
-        self.pid.reset()
+        self.adapter.starting()
         self.last_time = None
         self.q_des = np.asarray(q, dtype=float).copy()
         self.qd_des = np.zeros(self.n)
+        self.qdd_des = np.zeros(self.n)
 
     def hold(self, now, q):
-        """Stop and hold ``q`` (empty trajectory, path violation)."""
+        """Hold ``q`` from ``now``."""
         self.traj = tj.Trajectory.hold(now, q)
+
+    def stop(self, now, q):
+        """setHoldPosition: hold the measured ``q``, or ramp the desired state to rest over
+        stop_trajectory_duration. Returns the time the stop is complete."""
+        T = self.stop_trajectory_duration
+        if T <= 0.0:
+            self.hold(now, q)
+            return now
+        p, v, _ = self.traj.sample(now) if self.traj is not None else (q, np.zeros(self.n), None)
+        self.traj = tj.Trajectory.stop_ramp(now, p, v, T)
+        return now + T
+
+    def desired(self, t):
+        """Desired (position, velocity, acceleration) at time ``t`` (state topic, query_state)."""
+        return self.traj.sample(t)
+
+    def query(self, t):
+        """QueryTrajectoryState: desired state at ``t``; ValueError before the trajectory's start."""
+        if self.traj is None:
+            raise ValueError("the controller is not running")
+        if t < self.traj.start - 1e-9:
+            raise ValueError(f"requested time {t:.6f} s precedes the trajectory's start {self.traj.start:.6f} s")
+        return tuple(x.copy() for x in self.traj.sample_many([t]))
 
     def _finish(self, code, message):
         g, self.goal = self.goal, None
@@ -145,66 +126,57 @@ class JointTrajectoryController:
             self._finish(tj.SUCCESSFUL, message)
 
     def cancel(self, goal, now, q):
-        """Cancel ``goal`` if active: stop and hold the current position (as the reference)."""
+        """Cancel ``goal`` if active: stop (hold or ramp, as the reference)."""
         if goal is not None and goal is self.goal:
             self.goal.preempted = True
             self._finish(tj.SUCCESSFUL, "canceled")
-            self.hold(now, q)
+            self.stop(now, q)
 
-    def _goal_tolerances(self, goal):
-        tol = self.default_tol.copy()
-        for field_name, spec_list in (("path_tolerance", goal.path_tolerance), ("goal_tolerance", goal.goal_tolerance)):
-            for k, spec in enumerate(spec_list):
-                if spec.name not in self.joint_names:
-                    raise TrajectoryError(tj.INVALID_JOINTS, f"{field_name}[{k}].name: unknown joint '{spec.name}'")
-                for attr in ("position", "velocity", "acceleration"):
-                    v = getattr(spec, attr)
-                    if not math.isfinite(v):
-                        raise TrajectoryError(tj.INVALID_GOAL, f"{field_name}[{k}].{attr} ({spec.name}) is {v!r}: "
-                                                               "must be finite")
-                i = self.joint_names.index(spec.name)
-                if field_name == "path_tolerance":
-                    tol.path_pos[i] = _override(spec.position, tol.path_pos[i])
-                    tol.path_vel[i] = _override(spec.velocity, tol.path_vel[i])
-                else:
-                    tol.goal_pos[i] = _override(spec.position, tol.goal_pos[i])
-                    tol.goal_vel[i] = _override(spec.velocity, tol.goal_vel[i])
-        gtt = goal.goal_time_tolerance
-        if not math.isfinite(gtt):
-            raise TrajectoryError(tj.INVALID_GOAL, f"goal_time_tolerance is {gtt!r}: must be finite")
-        tol.goal_time = _override(gtt, tol.goal_time)
-        return tol
+    def prepare(self, traj, goal=None):
+        """Check a trajectory (and a goal's tolerances) without touching the controller's state: safe to
+        call outside the control loop. Returns (prepared or None for a topic stop, tolerances or None)."""
+        tol = None
+        if goal is not None:
+            tol = self.default_tol.updated(goal.path_tolerance, goal.goal_tolerance, goal.goal_time_tolerance)
+        if goal is None and not traj.points:
+            return None, None        # topic: an empty trajectory stops, whatever its joint names
+        prep = tj.validate(traj, self.joint_names, self.limits, self.allow_partial_joints_goal)
+        return prep, tol
 
-    def command(self, traj, now, q, goal=None):
-        """Accept a JointTrajectory (topic command if ``goal`` is None, else an action goal).
+    def command(self, traj, now, q, goal=None, prepared=None):
+        """Accept a JointTrajectory (topic command if ``goal`` is None, else an action goal) at ``now``
+        (the next update's time). ``prepared``: ``prepare()``'s result, when done beforehand.
 
         Returns the number of points dropped as past. Raises TrajectoryError (nothing changes, the
-        robot keeps its current trajectory/hold) when the trajectory or the goal is invalid.
-        An empty trajectory stops and holds the current position. A valid new command or goal
-        preempts the active goal.
+        robot keeps its current trajectory) when the trajectory or the goal is invalid. A valid new
+        command or goal preempts the active goal.
         """
         if self.traj is None:
             self.start(now, q)
-        _, pts = tj.validate(traj, self.joint_names, self.limits)
-        tol = self._goal_tolerances(goal) if goal is not None else None
-        if not pts:
+        prep, tol = prepared if prepared is not None else self.prepare(traj, goal)
+        self.last_warning = ""
+        if prep is None or prep.n_points == 0:
             self.preempt("preempted by an empty trajectory (stop)")
-            self.hold(now, q)
-            if goal is not None:
-                goal.code, goal.message = tj.SUCCESSFUL, "empty trajectory: stopped and holding"
-                if goal.on_done is not None:
-                    goal.on_done(goal, goal.code, goal.message)
+            end = self.stop(now, q)
+            if goal is not None:      # succeeds at the next update (nothing is enforced on a stop)
+                self._activate(goal, SegmentTolerances.zero(self.joint_names), now, end)
             return 0
-        new, bridge_time, end, dropped = tj.build(self.traj, now, pts, traj.stamp, tag=goal)
+        new, bridge_time, end, dropped = tj.build(self.traj, now, prep)
         self.preempt()
         self.traj = new
         if goal is not None:
-            self.goal = goal
-            self.tol = tol
-            self.goal_start, self.goal_end = bridge_time, end
-        self.last_warning = (f"dropped {dropped} trajectory point(s) that occur before the current time"
-                             if dropped else "")
+            self._activate(goal, tol, bridge_time, end)
+        first_zero = dropped == 1 and prep.times[0] == 0.0 and prep.stamp == 0.0
+        if dropped and not first_zero:
+            self.last_warning = (f"dropped the first {dropped} of {prep.n_points} trajectory point(s): they occur "
+                                 "before the current time")
         return dropped
+
+    def _activate(self, goal, tol, start, end):
+        self.goal = goal
+        self.tol = tol
+        self.goal_start, self.goal_end = start, end
+        self._joint_done[:] = False
 
     # ------------------------------------------------------------------ update
     def update(self, now, q, qd):
@@ -220,34 +192,28 @@ class JointTrajectoryController:
         self.error, self.error_dot = e, ed
         if self.goal is not None:
             self._check_goal(now, q, e, ed)
-        u = self.pid.command(e, ed, dt)
-        return u + self.velocity_ff * qd_des if self._use_vff else u
+        return self.adapter.update(q, qd_des, e, ed, dt)
 
     def _check_goal(self, now, q, e, ed):
         tol = self.tol
-        path_pos, path_vel, goal_pos, goal_vel = tol.effective()
         if now < self.goal_end:
             if now < self.goal_start:
                 return
-            bad = np.abs(e) > path_pos
-            if path_vel is not None:
-                bad |= np.abs(ed) > path_vel
+            bad = tol.path_violated(e, ed)
             if bad.any():
                 i = int(np.flatnonzero(bad)[0])
-                msg = (f"path tolerance violated at t={now:.3f} s: {self.joint_names[i]} position error "
-                       f"{e[i]:.4g} (tolerance {tol.path_pos[i]:.4g}), velocity error {ed[i]:.4g}")
+                msg = f"path tolerance violated at t={now:.3f} s: " + tol.describe("path", i, e, ed)
                 if self.stop_on_path_violation:
-                    self.hold(now, q)
-                    msg += "; stopped, holding position"
+                    self.stop(now, q)
+                    msg += "; stopped (stop_on_path_violation)"
                 self._finish(tj.PATH_TOLERANCE_VIOLATED, msg)
             return
-        bad = np.abs(e) > goal_pos
-        if goal_vel is not None:
-            bad |= np.abs(ed) > goal_vel
-        if not bad.any():
+        bad = tol.goal_violated(e, ed)
+        self._joint_done |= ~bad
+        if bad.any() and now >= self.goal_end + tol.goal_time:
+            parts = [tol.describe("goal", i, e, ed) for i in np.flatnonzero(bad)]
+            self._finish(tj.GOAL_TOLERANCE_VIOLATED,
+                         f"goal tolerance violated {now - self.goal_end:.3f} s after the last point "
+                         f"(goal_time {tol.goal_time:g} s): " + "; ".join(parts))
+        elif self._joint_done.all():
             self._finish(tj.SUCCESSFUL, "")
-        elif tol.goal_time != 0.0 and now > self.goal_end + tol.goal_time:
-            parts = [f"{self.joint_names[i]} position error {e[i]:.4g} (tolerance {tol.goal_pos[i]:.4g}), "
-                     f"velocity {-ed[i]:.4g} (tolerance {tol.goal_vel[i]:.4g})" for i in np.flatnonzero(bad)]
-            self._finish(tj.GOAL_TOLERANCE_VIOLATED, f"goal tolerance violated {now - self.goal_end:.3f} s after "
-                                                     f"the last point: " + "; ".join(parts))

@@ -62,9 +62,9 @@ def execute_trajectory(joint_names, times, positions, velocities=None, accelerat
     ``times`` are time_from_start (s); ``positions`` (m, n) with columns in ``joint_names`` order (any
     order of the controller's joints); ``velocities``/``accelerations`` optional, same shape. The
     trajectory starts at t = 0 (header stamp 0); the simulation runs until the last point +
-    ``settle_time`` (recording the robot holding after success), or stops early when the goal
-    aborts. If the goal has not ended by then, the result is GOAL_TOLERANCE_VIOLATED (the
-    controller's own goal_time check decides first when goal_time <= settle_time). Invalid input
+    max(``settle_time``, the goal time the controller applies) (recording the robot holding after
+    success), or stops early when the goal aborts; the controller's own goal-time check decides the
+    result (``goal_time_tolerance`` > 0 replaces the configured goal_time, as in an action goal). Invalid input
     comes back as the controller's error code/string with empty records. ``path_tolerance`` and
     ``goal_tolerance``: lists of controller.JointToleranceSpec; ``simulator``: reuse a Simulator
     (it is reset to ``start``; note its gravity setting wins over ``gravity``).
@@ -100,7 +100,7 @@ def _run(sim, joint_names, times, positions, velocities, accelerations, start, s
                 raise TrajectoryError(tj.INVALID_GOAL, f"{nm} must have the shape of positions {positions.shape}, "
                                                        f"got {np.shape(arr)}")
         traj = JointTrajectory.from_arrays(names, times, positions, velocities, accelerations, stamp=0.0)
-        perm, _ = tj.validate(traj, sim.joint_names, sim.limits)
+        perm = tj.validate(traj, sim.joint_names, sim.limits).perm
     except TrajectoryError as e:
         return refused(e.code, e.message)
     if start is None:
@@ -116,7 +116,8 @@ def _run(sim, joint_names, times, positions, velocities, accelerations, start, s
         return refused(e.code, e.message)
     t0 = sim.t
     t_end = t0 + (times[-1] if times.size else 0.0)
-    stop_at = t_end + settle_time + 2.0 * sim.dt
+    # the controller decides by the last point + its goal time (the goal's, else constraints/goal_time)
+    stop_at = t_end + max(settle_time, sim.controller.tol.goal_time) + 2.0 * sim.dt
     rec = {k: [] for k in ("t", "q", "qd", "tau", "q_des", "qd_des", "sat")}
     contacts = []
     sat = np.zeros(n, dtype=bool)

@@ -1,36 +1,19 @@
-"""The simulation loop (ROS-free): physics + JTC + gravity-compensation feed-forward + contacts.
+"""The simulation loop (ROS-free): physics + JTC (with its effort adapter) + contacts.
 
-Each physics step: read (q, qd) once, effort = JTC(q, qd) + G(q) (KDL ChainDynParam gravity
-torques of agsim_description's model, only when gravity is on; pybullet's
-calculateInverseDynamics rejects this robot), clamp to the URDF efforts, TORQUE_CONTROL, step,
-then look for contacts. G(q) is refreshed every ``gravity_comp_every`` steps (1 = every step).
+Each physics step: read (q, qd) once, effort = JTC(q, qd) (``hardware_adapter.EffortAdapter``:
+PID + velocity feed-forward + G(q), the KDL ChainDynParam gravity torques of agsim_description's
+model, only when gravity is on; pybullet's calculateInverseDynamics rejects this robot), clamp to
+the URDF efforts, TORQUE_CONTROL, step, then look for contacts. G(q) is refreshed every
+``gravity_comp_every`` steps (1 = every step). Time is kept in integer nanoseconds (``t_ns``), so
+stamps are exact multiples of the step.
 """
 import numpy as np
-import PyKDL as kdl
 
 from agsim_description import load_model
 from agsim_sim.controller import JointTrajectoryController
+from agsim_sim.hardware_adapter import EffortAdapter, GravityCompensation
 from agsim_sim.physics import Physics
 from agsim_sim.trajectory import Limits
-
-
-class GravityCompensation:
-    """Fast G(q) from the model's KDL chain (reused JntArrays, no per-call checks)."""
-
-    def __init__(self, model, g=9.81):
-        self.n = model.n
-        self._dyn = kdl.ChainDynParam(model.chain, kdl.Vector(0.0, 0.0, -g))
-        self._q = kdl.JntArray(self.n)
-        self._g = kdl.JntArray(self.n)
-        self._r = range(self.n)
-        self._set = self._q.__setitem__
-        self._get = self._g.__getitem__
-
-    def __call__(self, q):
-        for i, v in zip(self._r, q.tolist()):
-            self._set(i, v)
-        self._dyn.JntToGravity(self._q, self._g)
-        return np.fromiter(map(self._get, self._r), float, self.n)
 
 
 class Simulator:
@@ -45,18 +28,19 @@ class Simulator:
         self.dt = float(dt)
         self.physics = Physics(self.joint_names, urdf=urdf, dt=dt, gravity=gravity,
                                allowed_pairs=cfg.allowed_collisions)
-        lim = cfg.joint_limits
-        self.limits = Limits(np.array([lim[j]["min_position"] for j in self.joint_names]),
-                             np.array([lim[j]["max_position"] for j in self.joint_names]),
-                             np.array([lim[j]["max_velocity"] for j in self.joint_names]))
-        self.controller = JointTrajectoryController(self.joint_names, controller_config or cfg.controller,
-                                                    self.limits, stop_on_path_violation)
-        self.gravity_comp_enabled = bool(gravity_comp)
+        self.dt_ns = int(round(self.dt * 1e9))
+        self.limits = Limits.from_config(cfg.joint_limits, self.joint_names)
+        ctrl_cfg = controller_config or cfg.controller
+        self._gc_enabled = bool(gravity_comp)
         self.gravity_comp_every = max(1, int(gravity_comp_every))
-        self.contact_every = max(1, int(contact_every))
         self._gc = GravityCompensation(self.model)
-        self._g_ff = np.zeros(self.n)
+        self.adapter = EffortAdapter(self.joint_names, ctrl_cfg, None, self.gravity_comp_every)
+        self.controller = JointTrajectoryController(self.joint_names, ctrl_cfg, self.limits, stop_on_path_violation,
+                                                    adapter=self.adapter)
+        self._update_gravity_comp()
+        self.contact_every = max(1, int(contact_every))
         self.t = 0.0
+        self.t_ns = 0
         self.steps = 0
         self.contacts = []          # contacts after the last step
         self._pairs = set()         # link pairs in contact after the last check
@@ -69,9 +53,22 @@ class Simulator:
     def gravity(self):
         return self.physics.gravity
 
+    @property
+    def gravity_comp_enabled(self):
+        return self._gc_enabled
+
+    @gravity_comp_enabled.setter
+    def gravity_comp_enabled(self, on):
+        self._gc_enabled = bool(on)
+        self._update_gravity_comp()
+
+    def _update_gravity_comp(self):
+        on = self.gravity_comp_enabled and self.physics.gravity
+        self.adapter.set_gravity(self._gc if on else None)
+
     def set_gravity(self, on):
         self.physics.set_gravity(on)
-        self._g_ff[:] = 0.0
+        self._update_gravity_comp()
 
     def reset(self, q, qd=None):
         """Teleport to ``q`` and hold it (the active goal, if any, is preempted)."""
@@ -80,7 +77,6 @@ class Simulator:
         self.q, self.qd = self.physics.state()
         self.controller.preempt("preempted by a reset")
         self.controller.start(self.t, self.q)
-        self._g_ff[:] = 0.0
         self._pairs = set()
 
     def step(self, count=1):
@@ -89,19 +85,15 @@ class Simulator:
         One getJointStates per step: the state read after a step is the next step's feedback.
         """
         ph, ctrl = self.physics, self.controller
-        use_g = self.gravity_comp_enabled and ph.gravity
         q, qd = self.q, self.qd
         for _ in range(count):
             tau = ctrl.update(self.t, q, qd)
-            if use_g:
-                if self.steps % self.gravity_comp_every == 0:
-                    self._g_ff = self._gc(q)
-                tau = tau + self._g_ff
             self.tau_cmd = tau
             ph.apply(tau)
             ph.step()
             self.steps += 1
-            self.t = self.steps * self.dt
+            self.t_ns = self.steps * self.dt_ns
+            self.t = self.t_ns * 1e-9
             q, qd = self.q, self.qd = ph.state()
             if self.steps % self.contact_every == 0:
                 self._check_contacts()

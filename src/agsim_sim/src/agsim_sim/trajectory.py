@@ -1,14 +1,19 @@
 """Trajectory representation, validation and sampling with ros_controllers' JTC semantics.
 
-Reference: joint_trajectory_controller (ros_controllers, noetic), ``quintic_spline_segment.h`` and
-``init_joint_trajectory.h``:
+Reference: joint_trajectory_controller (ros_controllers, noetic), ``quintic_spline_segment.h``,
+``init_joint_trajectory.h`` and ``stop_trajectory_builder.h``:
 - a segment joins two waypoints; it is linear when only positions are given at both ends, cubic
   when velocities are, quintic when velocities and accelerations are;
 - outside a segment's span, sampling returns the boundary position with zero velocity and
   acceleration (so after the last point the controller holds the last position);
-- header stamp 0 means "start now"; points whose absolute time is before now are dropped; the
-  current trajectory is kept up to the new one's start, then a bridge segment from the current
-  desired state (position, velocity, acceleration) joins the first remaining new point.
+- header stamp 0 means "start at the next update"; points at or before that time are dropped (a
+  first point at time_from_start 0 with stamp 0 silently, so desired stays continuous), whether
+  the past comes from the stamp or from a negative time_from_start; the current trajectory is kept
+  up to the new one's start, then a bridge segment from the current desired state (position,
+  velocity, acceleration) joins the first remaining new point;
+- a stop either holds a position or (stop_trajectory_duration > 0) ramps the desired velocity to 0.
+Checking a message and computing its segments (``validate``) needs no current state, so a node
+does it outside its control loop; ``build`` then only joins arrays (fast for 10^5 points).
 ROS-free: times are float seconds, vectors numpy arrays in the controller's joint order.
 """
 import math
@@ -72,36 +77,209 @@ class Limits:
     velocity: np.ndarray
     tolerance: float = 1e-6
 
-
-def _finite_vector(values, n, field_name, joint_names):
-    """Array of ``values`` (length n, all finite) or TrajectoryError naming the bad entry."""
-    if len(values) != n:
-        raise TrajectoryError(INVALID_GOAL, f"{field_name} has {len(values)} values, expected {n} "
-                                            f"(one per joint in joint_names)")
-    try:
-        a = np.asarray(values, dtype=float)
-    except (TypeError, ValueError):
-        raise TrajectoryError(INVALID_GOAL, f"{field_name} is not numeric") from None
-    bad = np.flatnonzero(~np.isfinite(a))
-    if bad.size:
-        k = int(bad[0])
-        raise TrajectoryError(INVALID_GOAL, f"{field_name}[{k}] ({joint_names[k]}) is {a[k]!r}: "
-                                            "values must be finite")
-    return a
+    @classmethod
+    def from_config(cls, joint_limits, joint_names):
+        """From agsim_description's ``joint_limits`` (min_position, max_position, max_velocity per joint)."""
+        return cls(np.array([joint_limits[j]["min_position"] for j in joint_names], dtype=float),
+                   np.array([joint_limits[j]["max_position"] for j in joint_names], dtype=float),
+                   np.array([joint_limits[j]["max_velocity"] for j in joint_names], dtype=float))
 
 
-def validate(traj, controller_joints, limits=None):
-    """Check ``traj`` and return (permutation, points) in controller order, or raise TrajectoryError.
+# ---------------------------------------------------------------------------------------------- splines
+def _coefs(T, p0, p1, v0=None, v1=None, a0=None, a1=None):
+    """(m, n, 6) coefficients of t**k for m segments of durations T (m,), ends (m, n) (QuinticSplineSegment).
 
-    Checks (ros_controllers' isValid plus agsim's limit checks): joint names known, unique and
-    complete (allow_partial_joints_goal is false in the reference default); every point has one
-    position per joint, velocities/accelerations empty or one per joint; all values finite;
-    time_from_start finite, >= 0 and strictly increasing; positions within the limits and
-    |velocity| within the velocity limits. Returns ``perm`` with ``traj_index = perm[ctrl_index]``
-    and a list of (time_from_start, pos, vel or None, acc or None) reordered to controller order.
+    Linear without velocities, cubic with velocities, quintic with velocities and accelerations;
+    a segment of duration <= 0 is its end state.
     """
-    names = list(traj.joint_names)
-    n = len(controller_joints)
+    T = np.asarray(T, dtype=float)
+    m, n = p0.shape
+    c = np.zeros((m, n, 6))
+    ok = T > 0.0
+    Ts = np.where(ok, T, 1.0)[:, None]
+    c[:, :, 0] = np.where(ok[:, None], p0, p1)
+    T2, T3 = Ts * Ts, Ts * Ts * Ts
+    if v0 is not None and v1 is not None and a0 is not None and a1 is not None:
+        c[:, :, 1] = v0
+        c[:, :, 2] = 0.5 * a0
+        c[:, :, 3] = (20.0 * (p1 - p0) - (8.0 * v1 + 12.0 * v0) * Ts - (3.0 * a0 - a1) * T2) / (2.0 * T3)
+        c[:, :, 4] = (30.0 * (p0 - p1) + (14.0 * v1 + 16.0 * v0) * Ts + (3.0 * a0 - 2.0 * a1) * T2) / (2.0 * T3 * Ts)
+        c[:, :, 5] = (12.0 * (p1 - p0) - 6.0 * (v1 + v0) * Ts - (a0 - a1) * T2) / (2.0 * T3 * T2)
+    elif v0 is not None and v1 is not None:
+        c[:, :, 1] = v0
+        c[:, :, 2] = (3.0 * (p1 - p0) - (2.0 * v0 + v1) * Ts) / T2
+        c[:, :, 3] = (2.0 * (p0 - p1) + (v0 + v1) * Ts) / T3
+    else:
+        c[:, :, 1] = (p1 - p0) / Ts
+    c[~ok, :, 1:] = 0.0
+    return c
+
+
+def spline_coefficients(T, p0, p1, v0=None, v1=None, a0=None, a1=None):
+    """(n, 6) polynomial coefficients c[:, k] of t**k over one segment of duration ``T``."""
+    def row(x):
+        return None if x is None else np.asarray(x, dtype=float)[None, :]
+    return _coefs(np.array([float(T)]), row(p0), row(p1), row(v0), row(v1), row(a0), row(a1))[0]
+
+
+def _eval(c, s):
+    """Position, velocity, acceleration (k, n) of coefficients c (k, n, 6) at local times s (k,)."""
+    s = s[:, None]
+    p = c[..., 0] + s * (c[..., 1] + s * (c[..., 2] + s * (c[..., 3] + s * (c[..., 4] + s * c[..., 5]))))
+    v = c[..., 1] + s * (2.0 * c[..., 2] + s * (3.0 * c[..., 3] + s * (4.0 * c[..., 4] + s * 5.0 * c[..., 5])))
+    a = 2.0 * c[..., 2] + s * (6.0 * c[..., 3] + s * (12.0 * c[..., 4] + s * 20.0 * c[..., 5]))
+    return p, v, a
+
+
+_BASIS = np.zeros((6, 3))   # scratch basis of Trajectory.sample (constant entries set here)
+_BASIS[0, 0] = _BASIS[1, 1] = 1.0
+_BASIS[2, 2] = 2.0
+
+
+class Segment:
+    """One spline segment over [start, end] for all joints (a view used by tests and helpers)."""
+    __slots__ = ("start", "end", "coefs")
+
+    def __init__(self, start, end, coefs):
+        self.start, self.end, self.coefs = float(start), float(end), coefs
+
+    @classmethod
+    def between(cls, t0, state0, t1, state1):
+        """Segment from state0 = (p, v|None, a|None) at t0 to state1 at t1."""
+        p0, v0, a0 = state0
+        p1, v1, a1 = state1
+        return cls(t0, t1, spline_coefficients(t1 - t0, p0, p1, v0, v1, a0, a1))
+
+    def sample(self, t):
+        return Trajectory([self.start], [self.end], self.coefs[None]).sample(t)
+
+
+class Trajectory:
+    """Contiguous segments (arrays: starts, ends (m,), coefs (m, n, 6)), sampled with a moving cursor.
+
+    At time t the active segment is the last one whose start is <= t (the first before any).
+    """
+
+    def __init__(self, starts, ends, coefs):
+        self.starts = np.asarray(starts, dtype=float)
+        self.ends = np.asarray(ends, dtype=float)
+        self.coefs = np.asarray(coefs, dtype=float)
+        if self.starts.size == 0:
+            raise ValueError("a trajectory needs at least one segment")
+        dur = np.maximum(self.ends - self.starts, 0.0)
+        self._p0 = self.coefs[:, :, 0]
+        self._p1 = _eval(self.coefs, dur)[0]
+        self._zero = np.zeros(self.coefs.shape[1])
+        self._zero.flags.writeable = False
+        self._k = 0
+
+    @classmethod
+    def hold(cls, t, q):
+        q = np.asarray(q, dtype=float)
+        c = np.zeros((1, q.size, 6))
+        c[0, :, 0] = q
+        return cls([t], [t], c)
+
+    @classmethod
+    def stop_ramp(cls, t, p, v, duration):
+        """From (p, v, 0) at t to rest at t + duration (StopTrajectoryBuilder): the end position is the
+        midpoint of the quintic from (p, v, 0) to (p, -v, 0) over 2 * duration, where its velocity is 0."""
+        p, v = np.asarray(p, dtype=float), np.asarray(v, dtype=float)
+        z = np.zeros_like(p)
+        mid = _eval(spline_coefficients(2.0 * duration, p, p, v, -v, z, z)[None], np.array([duration]))[0][0]
+        return cls([t], [t + duration], spline_coefficients(duration, p, mid, v, z, z, z)[None])
+
+    @property
+    def start(self):
+        return float(self.starts[0])
+
+    @property
+    def end(self):
+        return float(self.ends[-1])
+
+    def __len__(self):
+        return self.starts.size
+
+    def segment(self, k):
+        return Segment(self.starts[k], self.ends[k], self.coefs[k])
+
+    def find(self, t):
+        """Index of the segment active at ``t``."""
+        st = self.starts
+        k = self._k
+        m = st.size
+        if k < m and st[k] <= t and (k + 1 == m or st[k + 1] > t):
+            return k
+        if k + 1 < m and st[k + 1] <= t and (k + 2 == m or st[k + 2] > t):
+            self._k = k + 1
+            return k + 1
+        k = max(int(np.searchsorted(st, t, side="right")) - 1, 0)
+        self._k = k
+        return k
+
+    def sample(self, t):
+        """Desired (position, velocity, acceleration) at ``t`` (arrays shared until the next call)."""
+        k = self.find(t)
+        t0, t1 = self.starts[k], self.ends[k]
+        if t1 <= t0 or t < t0:
+            return self._p0[k], self._zero, self._zero
+        if t >= t1:
+            return self._p1[k], self._zero, self._zero
+        s = t - t0
+        s2 = s * s
+        s3 = s2 * s
+        s4 = s2 * s2
+        B = _BASIS    # rows: powers of s; columns: position, velocity, acceleration
+        B[1, 0], B[2, 0], B[3, 0], B[4, 0], B[5, 0] = s, s2, s3, s4, s4 * s
+        B[2, 1], B[3, 1], B[4, 1], B[5, 1] = 2.0 * s, 3.0 * s2, 4.0 * s3, 5.0 * s4
+        B[3, 2], B[4, 2], B[5, 2] = 6.0 * s, 12.0 * s2, 20.0 * s3
+        r = self.coefs[k] @ B
+        return r[:, 0], r[:, 1], r[:, 2]
+
+    def sample_many(self, ts):
+        """Vectorised ``sample``: (position, velocity, acceleration), each (len(ts), n)."""
+        ts = np.asarray(ts, dtype=float)
+        k = np.maximum(np.searchsorted(self.starts, ts, side="right") - 1, 0)
+        t0, t1 = self.starts[k], self.ends[k]
+        inside = (t1 > t0) & (ts >= t0) & (ts < t1)
+        p, v, a = _eval(self.coefs[k], np.where(inside, ts - t0, 0.0))
+        after = ~inside & (ts >= t1) & (t1 > t0)
+        p[after] = self._p1[k[after]]
+        p[~inside & ~after] = self._p0[k[~inside & ~after]]
+        v[~inside] = 0.0
+        a[~inside] = 0.0
+        return p, v, a
+
+
+# ---------------------------------------------------------------------------------------------- messages
+@dataclass
+class Prepared:
+    """A checked trajectory in controller order, independent of the current state (``validate``).
+
+    times: time_from_start (m,); pos (m, n) (NaN in joints the message does not name); vel, acc:
+    (m, n) or None; ``given``: (n,) joints named; ``coefs``: (m - 1, n, 6) of the segments between
+    consecutive points (only for the named joints); ``stamp``: header stamp (0 = next update).
+    """
+    joint_names: List[str]
+    times: np.ndarray
+    pos: np.ndarray
+    vel: Optional[np.ndarray]
+    acc: Optional[np.ndarray]
+    given: np.ndarray
+    perm: np.ndarray
+    coefs: np.ndarray
+    stamp: float = 0.0
+
+    @property
+    def n_points(self):
+        return self.times.size
+
+    @property
+    def partial(self):
+        return not bool(self.given.all())
+
+
+def _check_joint_names(names, controller_joints, allow_partial):
     seen = set()
     for name in names:
         if name in seen:
@@ -110,192 +288,170 @@ def validate(traj, controller_joints, limits=None):
         if name not in controller_joints:
             raise TrajectoryError(INVALID_JOINTS, f"joint_names: unknown joint '{name}' (controller joints: "
                                                   f"{', '.join(controller_joints)})")
-    if traj.points and len(names) != n:
+    if not names:
+        raise TrajectoryError(INVALID_JOINTS, "joint_names is empty: name the controller joints "
+                                              f"({', '.join(controller_joints)})")
+    if not allow_partial and len(names) != len(controller_joints):
         missing = [j for j in controller_joints if j not in seen]
         raise TrajectoryError(INVALID_JOINTS, f"joint_names: missing joint(s) {', '.join(missing)} "
-                                              "(partial goals are not allowed)")
-    perm = np.array([names.index(j) for j in controller_joints], dtype=int) if traj.points else np.arange(n)
-    out = []
-    prev_t = None
-    for k, pt in enumerate(traj.points):
+                                              "(allow_partial_joints_goal is false)")
+
+
+def _matrix(points, attr, n, names, optional):
+    """(m, n) array of one field of every point (rows of NaN where an optional field is empty)."""
+    rows = [getattr(p, attr) for p in points]
+    empty = [r is None or len(r) == 0 for r in rows]
+    if optional and all(empty):
+        return None
+    for k, r in enumerate(rows):
+        if (r is None or len(r) == 0) and optional:
+            continue
+        if r is None or len(r) != n:
+            raise TrajectoryError(INVALID_GOAL, f"points[{k}].{attr} has {0 if r is None else len(r)} values, "
+                                                f"expected {n} (one per joint in joint_names)")
+    try:
+        a = np.full((len(rows), n), np.nan)
+        for k, r in enumerate(rows):
+            if not empty[k]:
+                a[k] = r
+    except (TypeError, ValueError):
+        raise TrajectoryError(INVALID_GOAL, f"points[].{attr} is not numeric") from None
+    bad = ~np.isfinite(a) & ~np.asarray(empty)[:, None]
+    if bad.any():
+        k, j = (int(x) for x in np.argwhere(bad)[0])
+        raise TrajectoryError(INVALID_GOAL, f"points[{k}].{attr}[{j}] ({names[j]}) is {a[k, j]!r}: "
+                                            "values must be finite")
+    return a
+
+
+def validate(traj, controller_joints, limits=None, allow_partial=False):
+    """Check ``traj`` and return a ``Prepared`` trajectory in controller order, or raise TrajectoryError.
+
+    Checks (ros_controllers' goalCB / initJointTrajectory plus agsim's limit checks): joint names
+    known and unique, and all of the controller's unless ``allow_partial`` (INVALID_JOINTS, also for
+    a trajectory without points); every point has one position per named joint, velocities and
+    accelerations empty or one per joint; all values finite; time_from_start finite and strictly
+    increasing (negative values are allowed: those points lie in the past and are dropped); positions
+    within the limits and |velocity| within the velocity limits (INVALID_GOAL).
+    """
+    names = list(traj.joint_names)
+    ctrl = list(controller_joints)
+    n = len(ctrl)
+    _check_joint_names(names, ctrl, allow_partial)
+    idx = {j: i for i, j in enumerate(names)}
+    perm = np.array([idx.get(j, -1) for j in ctrl], dtype=int)
+    given = perm >= 0
+    points = traj.points
+    m = len(points)
+    if m == 0:
+        z = np.zeros((0, n))
+        return Prepared(ctrl, np.zeros(0), z, None, None, given, perm, np.zeros((0, n, 6)), float(traj.stamp))
+    times = np.empty(m)
+    for k, pt in enumerate(points):
         t = pt.time_from_start
         if t is None or not math.isfinite(t):
             raise TrajectoryError(INVALID_GOAL, f"points[{k}].time_from_start is {t!r}: must be finite")
-        if t < 0.0:
-            raise TrajectoryError(INVALID_GOAL, f"points[{k}].time_from_start is {t} s: must not be negative")
-        if prev_t is not None and not t > prev_t:
-            raise TrajectoryError(INVALID_GOAL, f"points[{k}].time_from_start ({t} s) is not after points[{k - 1}] "
-                                                f"({prev_t} s): times must be strictly increasing")
-        prev_t = t
-        pos = _finite_vector(pt.positions, len(names), f"points[{k}].positions", names)[perm]
-        vel = acc = None
-        if pt.velocities is not None and len(pt.velocities):
-            vel = _finite_vector(pt.velocities, len(names), f"points[{k}].velocities", names)[perm]
-        if pt.accelerations is not None and len(pt.accelerations):
-            acc = _finite_vector(pt.accelerations, len(names), f"points[{k}].accelerations", names)[perm]
-        if limits is not None:
-            tol = limits.tolerance
-            bad = np.flatnonzero((pos < limits.lower - tol) | (pos > limits.upper + tol))
-            if bad.size:
-                i = int(bad[0])
-                raise TrajectoryError(INVALID_GOAL, f"points[{k}].positions: {controller_joints[i]} = {pos[i]:.6g} "
-                                                    f"is outside its limits [{limits.lower[i]:.6g}, "
-                                                    f"{limits.upper[i]:.6g}]")
-            if vel is not None:
-                bad = np.flatnonzero(np.abs(vel) > limits.velocity + tol)
-                if bad.size:
-                    i = int(bad[0])
-                    raise TrajectoryError(INVALID_GOAL, f"points[{k}].velocities: {controller_joints[i]} = "
-                                                        f"{vel[i]:.6g} exceeds its velocity limit "
-                                                        f"{limits.velocity[i]:.6g}")
-        out.append((t, pos, vel, acc))
-    return perm, out
+        times[k] = t
+    if m > 1:
+        d = np.diff(times)
+        if not (d > 0.0).all():
+            k = int(np.flatnonzero(~(d > 0.0))[0]) + 1
+            raise TrajectoryError(INVALID_GOAL, f"points[{k}].time_from_start ({times[k]} s) is not after "
+                                                f"points[{k - 1}] ({times[k - 1]} s): times must be strictly increasing")
+    out = []
+    for attr, optional in (("positions", False), ("velocities", True), ("accelerations", True)):
+        a = _matrix(points, attr, len(names), names, optional)
+        if a is not None:
+            full = np.full((m, n), np.nan)
+            full[:, given] = a[:, perm[given]]
+            a = full
+        out.append(a)
+    pos, vel, acc = out
+    if vel is not None and np.isnan(vel[:, given]).any():
+        k = int(np.flatnonzero(np.isnan(vel[:, given]).any(axis=1))[0])
+        raise TrajectoryError(INVALID_GOAL, f"points[{k}].velocities is empty while other points have velocities: "
+                                            "give velocities for every point or for none")
+    if acc is not None and (vel is None or np.isnan(acc[:, given]).any()):
+        raise TrajectoryError(INVALID_GOAL, "points[].accelerations must be given for every point (or none), "
+                                            "and only together with velocities")
+    if limits is not None:
+        tol = limits.tolerance
+        g = np.flatnonzero(given)
+        bad = (pos[:, g] < limits.lower[g] - tol) | (pos[:, g] > limits.upper[g] + tol)
+        if bad.any():
+            k, jj = (int(x) for x in np.argwhere(bad)[0])
+            i = int(g[jj])
+            raise TrajectoryError(INVALID_GOAL, f"points[{k}].positions: {ctrl[i]} = {pos[k, i]:.6g} is outside its "
+                                                f"limits [{limits.lower[i]:.6g}, {limits.upper[i]:.6g}]")
+        if vel is not None:
+            bad = np.abs(vel[:, g]) > limits.velocity[g] + tol
+            if bad.any():
+                k, jj = (int(x) for x in np.argwhere(bad)[0])
+                i = int(g[jj])
+                raise TrajectoryError(INVALID_GOAL, f"points[{k}].velocities: {ctrl[i]} = {vel[k, i]:.6g} exceeds "
+                                                    f"its velocity limit {limits.velocity[i]:.6g}")
+    coefs = _segment_coefs(times, pos, vel, acc)
+    return Prepared(ctrl, times, pos, vel, acc, given, perm, coefs, float(traj.stamp))
 
 
-def spline_coefficients(T, p0, p1, v0=None, v1=None, a0=None, a1=None):
-    """(n, 6) polynomial coefficients c[:, k] of t**k over a segment of duration ``T``.
+def _segment_coefs(times, pos, vel, acc):
+    if times.size < 2:
+        return np.zeros((0, pos.shape[1], 6))
 
-    Linear with positions only, cubic with velocities at both ends, quintic with velocities and
-    accelerations at both ends (QuinticSplineSegment). ``T`` 0 gives the end state.
+    def ends(a):
+        return (None, None) if a is None else (a[:-1], a[1:])
+    return _coefs(np.diff(times), pos[:-1], pos[1:], *ends(vel), *ends(acc))
+
+
+def from_arrays(joint_names, times, positions, velocities=None, accelerations=None, stamp=0.0, limits=None):
+    """``validate`` of a plan given as arrays (columns in ``joint_names`` order)."""
+    return validate(JointTrajectory.from_arrays(joint_names, times, positions, velocities, accelerations, stamp),
+                    joint_names, limits)
+
+
+def build(current, now, prep, stamp=None):
+    """New Trajectory from ``prep`` (``validate()``'s output) joined onto ``current`` at time ``now``.
+
+    ``now`` is the time of the next update. Start = stamp, or ``now`` when the stamp is 0; points at
+    or before ``now`` are dropped (their count is returned). Raises TrajectoryError
+    (OLD_HEADER_TIMESTAMP) when every point is in the past. Segments of ``current`` active before
+    the new start are kept; the bridge segment starts at max(start, now) from ``current``'s desired
+    state there. Joints the trajectory does not name follow ``current`` (sampled at the new points).
+    Returns (trajectory, bridge_start_time, end_time, dropped).
     """
-    n = p0.shape[0]
-    c = np.zeros((n, 6))
-    if T <= 0.0:
-        c[:, 0] = p1
-        return c
-    has_vel = v0 is not None and v1 is not None
-    has_acc = has_vel and a0 is not None and a1 is not None
-    c[:, 0] = p0
-    if has_acc:
-        T2, T3 = T * T, T * T * T
-        c[:, 1] = v0
-        c[:, 2] = 0.5 * a0
-        c[:, 3] = (20.0 * (p1 - p0) - (8.0 * v1 + 12.0 * v0) * T - (3.0 * a0 - a1) * T2) / (2.0 * T3)
-        c[:, 4] = (30.0 * (p0 - p1) + (14.0 * v1 + 16.0 * v0) * T + (3.0 * a0 - 2.0 * a1) * T2) / (2.0 * T3 * T)
-        c[:, 5] = (12.0 * (p1 - p0) - 6.0 * (v1 + v0) * T - (a0 - a1) * T2) / (2.0 * T3 * T2)
-    elif has_vel:
-        c[:, 1] = v0
-        c[:, 2] = (3.0 * (p1 - p0) - (2.0 * v0 + v1) * T) / (T * T)
-        c[:, 3] = (2.0 * (p0 - p1) + (v0 + v1) * T) / (T * T * T)
-    else:
-        c[:, 1] = (p1 - p0) / T
-    return c
-
-
-_BASIS = np.zeros((6, 3))   # scratch basis of Segment.sample (constant entries set here)
-_BASIS[0, 0] = _BASIS[1, 1] = 1.0
-_BASIS[2, 2] = 2.0
-
-
-class Segment:
-    """One spline segment over [start, end] for all joints."""
-    __slots__ = ("start", "end", "coefs", "tag", "_p0", "_p1", "_zero")
-
-    def __init__(self, start, end, coefs, tag=None):
-        self.start, self.end, self.coefs, self.tag = start, end, coefs, tag
-        s = max(end - start, 0.0)
-        self._p0 = coefs[:, 0].copy()
-        self._p1 = coefs @ np.array([1.0, s, s * s, s ** 3, s ** 4, s ** 5]) if s > 0.0 else self._p0
-        self._zero = np.zeros(coefs.shape[0])
-        for a in (self._p0, self._p1, self._zero):
-            a.flags.writeable = False   # shared by every sample: callers must not modify them
-
-    @classmethod
-    def between(cls, t0, state0, t1, state1, tag=None):
-        """Segment from state0 = (p, v|None, a|None) at t0 to state1 at t1."""
-        p0, v0, a0 = state0
-        p1, v1, a1 = state1
-        return cls(t0, t1, spline_coefficients(t1 - t0, p0, p1, v0, v1, a0, a1), tag)
-
-    @classmethod
-    def hold(cls, t, q, tag=None):
-        c = np.zeros((len(q), 6))
-        c[:, 0] = q
-        return cls(t, t, c, tag)
-
-    def sample(self, t):
-        """(position, velocity, acceleration) at absolute time ``t``.
-
-        Inside [start, end) the polynomial's state; before the start the start position, after the
-        end the end position, both with zero velocity and acceleration (sampleWithTimeBounds).
-        """
-        if self.end <= self.start or t < self.start:
-            return self._p0, self._zero, self._zero
-        if t >= self.end:
-            return self._p1, self._zero, self._zero
-        c = self.coefs
-        s = t - self.start
-        s2 = s * s
-        s3 = s2 * s
-        s4 = s2 * s2
-        B = _BASIS    # rows: powers of s; columns: position, velocity, acceleration
-        B[1, 0], B[2, 0], B[3, 0], B[4, 0], B[5, 0] = s, s2, s3, s4, s4 * s
-        B[2, 1], B[3, 1], B[4, 1], B[5, 1] = 2.0 * s, 3.0 * s2, 4.0 * s3, 5.0 * s4
-        B[3, 2], B[4, 2], B[5, 2] = 6.0 * s, 12.0 * s2, 20.0 * s3
-        r = c @ B
-        return r[:, 0], r[:, 1], r[:, 2]
-
-
-class Trajectory:
-    """A time-ordered list of contiguous segments, sampled with a forward-moving cursor."""
-
-    def __init__(self, segments):
-        if not segments:
-            raise ValueError("a trajectory needs at least one segment")
-        self.segments = list(segments)
-        self._k = 0
-
-    @classmethod
-    def hold(cls, t, q):
-        return cls([Segment.hold(t, np.asarray(q, dtype=float))])
-
-    @property
-    def start(self):
-        return self.segments[0].start
-
-    @property
-    def end(self):
-        return self.segments[-1].end
-
-    def find(self, t):
-        """Index of the segment active at ``t``: the last one whose start is <= t (first if none)."""
-        segs = self.segments
-        k = self._k
-        if k >= len(segs) or segs[k].start > t:
-            k = 0
-        while k + 1 < len(segs) and segs[k + 1].start <= t:
-            k += 1
-        self._k = k
-        return k
-
-    def sample(self, t):
-        """Desired (position, velocity, acceleration) at ``t`` from the segment active then."""
-        return self.segments[self.find(t)].sample(t)
-
-
-def build(current, now, perm_points, stamp, tag=None):
-    """New Trajectory from validated points (``validate()``'s output) joined onto ``current``.
-
-    ``stamp`` 0 = now. Points whose absolute time is before ``now`` are dropped (their count is
-    returned). Raises TrajectoryError(OLD_HEADER_TIMESTAMP) when every point is in the past.
-    Segments of ``current`` active before the new start are kept; the bridge segment starts at
-    max(start, now) from ``current``'s desired state there. Returns
-    (trajectory, bridge_start_time, end_time, dropped).
-    """
+    stamp = prep.stamp if stamp is None else stamp
     start = now if stamp == 0.0 else stamp
-    keep = [p for p in perm_points if start + p[0] >= now]
-    dropped = len(perm_points) - len(keep)
-    if not keep:
-        last = start + perm_points[-1][0]
-        raise TrajectoryError(OLD_HEADER_TIMESTAMP, f"all {len(perm_points)} trajectory point(s) occur before the "
-                                                    f"current time; the last one is {now - last:.3f} s in the past "
+    abs_t = start + prep.times
+    first = int(np.searchsorted(abs_t, now, side="right"))
+    m = prep.n_points
+    if first >= m:
+        last = float(abs_t[-1]) if m else now
+        raise TrajectoryError(OLD_HEADER_TIMESTAMP, f"all {m} trajectory point(s) occur before the current time; "
+                                                    f"the last one is {now - last:.3f} s in the past "
                                                     "(header.stamp + time_from_start)")
+    pos, vel, acc, coefs = prep.pos[first:], prep.vel, prep.acc, prep.coefs[first:]
+    vel = None if vel is None else vel[first:]
+    acc = None if acc is None else acc[first:]
+    if prep.partial:   # joints not named keep following the current trajectory
+        miss = ~prep.given
+        cp, cv, ca = current.sample_many(abs_t[first:])
+        pos = pos.copy()
+        pos[:, miss] = cp[:, miss]
+        if vel is not None:
+            vel = vel.copy()
+            vel[:, miss] = cv[:, miss]
+        if acc is not None:
+            acc = acc.copy()
+            acc[:, miss] = ca[:, miss]
+        coefs = _segment_coefs(abs_t[first:], pos, vel, acc)
     bridge_time = max(start, now)
     k = current.find(now)
-    segments = [s for s in current.segments[k:] if s.start < bridge_time]
-    bridge_state = current.sample(bridge_time)
-    t0, p0, v0, a0 = keep[0]
-    segments.append(Segment.between(bridge_time, bridge_state, start + t0, (p0, v0, a0), tag))
-    for (ta, pa, va, aa), (tb, pb, vb, ab) in zip(keep[:-1], keep[1:]):
-        segments.append(Segment.between(start + ta, (pa, va, aa), start + tb, (pb, vb, ab), tag))
-    return Trajectory(segments), bridge_time, start + keep[-1][0], dropped
+    keep = slice(k, k + int(np.count_nonzero(current.starts[k:] < bridge_time)))
+    p0, v0, a0 = (x.copy() for x in current.sample(bridge_time))
+    t_first = float(abs_t[first])
+    bridge = _coefs(np.array([t_first - bridge_time]), p0[None], pos[:1], v0[None],
+                    None if vel is None else vel[:1], a0[None], None if acc is None else acc[:1])
+    starts = np.concatenate([current.starts[keep], [bridge_time], abs_t[first:-1]])
+    ends = np.concatenate([current.ends[keep], [t_first], abs_t[first + 1:]])
+    allc = np.concatenate([current.coefs[keep], bridge, coefs])
+    return Trajectory(starts, ends, allc), bridge_time, float(abs_t[-1]), first

@@ -66,15 +66,18 @@ def pts(*rows):
 
 def test_reorder_by_name():
     t = JointTrajectory(["b", "a"], pts((1.0, [0.5, 0.25], [0.1, 0.2])))
-    perm, out = tj.validate(t, NAMES, LIM)
-    np.testing.assert_allclose(out[0][1], [0.25, 0.5])
-    np.testing.assert_allclose(out[0][2], [0.2, 0.1])
+    prep = tj.validate(t, NAMES, LIM)
+    np.testing.assert_allclose(prep.pos[0], [0.25, 0.5])
+    np.testing.assert_allclose(prep.vel[0], [0.2, 0.1])
 
 
 @pytest.mark.parametrize("names, points, code, words", [
     (["a", "c"], pts((1.0, [0, 0])), tj.INVALID_JOINTS, "unknown joint 'c'"),
     (["a", "a"], pts((1.0, [0, 0])), tj.INVALID_JOINTS, "duplicate joint 'a'"),
     (["a"], pts((1.0, [0])), tj.INVALID_JOINTS, "missing joint(s) b"),
+    (["a"], [], tj.INVALID_JOINTS, "missing joint(s) b"),
+    ([], [], tj.INVALID_JOINTS, "joint_names is empty"),
+    (NAMES, pts((1.0, [])), tj.INVALID_GOAL, "points[0].positions has 0 values"),
     (NAMES, pts((1.0, [0.0])), tj.INVALID_GOAL, "points[0].positions has 1 values, expected 2"),
     (NAMES, pts((1.0, [0, 0], [0.0])), tj.INVALID_GOAL, "points[0].velocities has 1 values"),
     (NAMES, pts((1.0, [0, math.nan])), tj.INVALID_GOAL, "points[0].positions[1] (b) is nan"),
@@ -93,7 +96,7 @@ def test_validation_messages(names, points, code, words):
 
 
 def valid(t):
-    return tj.validate(t, NAMES, LIM)[1]
+    return tj.validate(t, NAMES, LIM)
 
 
 def test_build_bridges_from_current_desired_state():
@@ -129,3 +132,75 @@ def test_future_stamp_keeps_current_until_start_and_past_points_dropped():
     with pytest.raises(TrajectoryError) as e:
         tj.build(cur, 10.0, valid(t), t.stamp)
     assert e.value.code == tj.OLD_HEADER_TIMESTAMP and "in the past" in e.value.message
+
+
+def test_first_point_at_zero_is_dropped_so_desired_is_continuous():
+    cur = Trajectory.hold(0.0, np.array([0.2, -0.1]))
+    t = JointTrajectory(NAMES, pts((0.0, [0.9, 0.9], [0, 0], [0, 0]), (1.0, [0.5, 0.5], [0, 0], [0, 0])))
+    traj, bridge_t, end, dropped = tj.build(cur, 3.0, valid(t))
+    assert dropped == 1 and bridge_t == 3.0 and end == 4.0
+    np.testing.assert_allclose(traj.sample(3.0)[0], [0.2, -0.1])      # no jump to the dropped point
+    np.testing.assert_allclose(traj.sample(4.0)[0], [0.5, 0.5])
+
+
+def test_negative_time_from_start_lies_in_the_past():
+    cur = Trajectory.hold(0.0, np.zeros(2))
+    t = JointTrajectory(NAMES, pts((-0.5, [0.9, 0.9]), (-0.1, [0.8, 0.8]), (1.0, [0.5, 0.5])))
+    traj, bridge_t, end, dropped = tj.build(cur, 2.0, valid(t))
+    assert dropped == 2 and end == 3.0
+    np.testing.assert_allclose(traj.sample(2.5)[0], [0.25, 0.25])    # linear bridge from the hold
+    with pytest.raises(TrajectoryError) as e:
+        tj.build(cur, 2.0, valid(JointTrajectory(NAMES, pts((-1.0, [0, 0]), (0.0, [0, 0])))))
+    assert e.value.code == tj.OLD_HEADER_TIMESTAMP
+
+
+def test_stop_ramp_reaches_rest_with_continuous_velocity():
+    p, v, T = np.array([0.0, 1.0]), np.array([0.8, -0.4]), 0.5
+    r = Trajectory.stop_ramp(2.0, p, v, T)
+    q0, v0, a0 = r.sample(2.0)
+    np.testing.assert_allclose(q0, p)
+    np.testing.assert_allclose(v0, v)
+    np.testing.assert_allclose(a0, 0.0, atol=1e-12)
+    q1, v1, _ = r.sample(2.0 + T - 1e-9)
+    np.testing.assert_allclose(v1, 0.0, atol=1e-6)
+    # closed form of the peer's construction: the midpoint of (p, v) -> (p, -v) over 2T is p + 5 v T / 8
+    np.testing.assert_allclose(q1, p + 5.0 * v * T / 8.0, atol=1e-9)
+    ts = np.linspace(2.0, 2.0 + T, 200)
+    vel = r.sample_many(ts)[1]
+    assert (np.sign(vel[:-1]) * np.sign(v) >= 0).all()               # decelerates without reversing
+
+
+def test_sample_many_matches_sample():
+    t = JointTrajectory(NAMES, pts((0.5, [0.1, 0.2], [0.3, 0], [0, 1]), (1.2, [0.4, -0.2], [0, 0.1], [0, 0]),
+                                   (2.0, [0.0, 0.0], [0, 0], [0, 0])))
+    traj, _, _, _ = tj.build(Trajectory.hold(0.0, np.zeros(2)), 0.0, valid(t))
+    ts = np.array([-1.0, 0.0, 0.25, 0.5, 0.9, 1.2, 1.7, 2.0, 3.0])
+    P, V, A = traj.sample_many(ts)
+    for k, x in enumerate(ts):
+        p, v, a = traj.sample(x)
+        np.testing.assert_allclose(P[k], p, atol=1e-12)
+        np.testing.assert_allclose(V[k], v, atol=1e-12)
+        np.testing.assert_allclose(A[k], a, atol=1e-12)
+
+
+def test_partial_joints_follow_the_current_trajectory():
+    cur = Trajectory.hold(0.0, np.array([0.3, 0.7]))
+    prep = tj.validate(JointTrajectory(["b"], pts((1.0, [0.1]), (2.0, [0.2]))), NAMES, LIM, allow_partial=True)
+    assert prep.partial
+    traj, _, end, _ = tj.build(cur, 0.0, prep)
+    for x in (0.5, 1.5, 2.5):
+        assert traj.sample(x)[0][0] == pytest.approx(0.3)
+    assert traj.sample(1.5)[0][1] == pytest.approx(0.15)
+
+
+def test_large_trajectory_is_checked_and_joined_exactly():
+    m = 100_000
+    times = np.linspace(0.001, 100.0, m)
+    P = np.column_stack([0.5 * np.sin(times), 0.5 * np.cos(times)])
+    V = np.column_stack([0.5 * np.cos(times), -0.5 * np.sin(times)])
+    prep = tj.from_arrays(NAMES, times, P, V, limits=LIM)
+    assert prep.coefs.shape == (m - 1, 2, 6)
+    traj, _, end, dropped = tj.build(Trajectory.hold(0.0, P[0]), 0.0, prep)
+    assert dropped == 0 and end == pytest.approx(100.0) and len(traj) == m
+    for k in (1, 777, 54321, m - 1):
+        np.testing.assert_allclose(traj.sample(times[k])[0], P[k], atol=1e-9)
