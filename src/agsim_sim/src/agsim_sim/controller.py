@@ -28,7 +28,7 @@ from agsim_sim.hardware_adapter import EffortAdapter
 from agsim_sim.tolerances import JointToleranceSpec, SegmentTolerances
 from agsim_sim.trajectory import TrajectoryError
 
-__all__ = ["Goal", "JointToleranceSpec", "JointTrajectoryController"]
+__all__ = ["Goal", "JointToleranceSpec", "JointTrajectoryController", "TrajectoryError"]
 
 
 @dataclass

@@ -198,15 +198,21 @@ class SimNode:
 
     # ------------------------------------------------------------------ callbacks (ROS threads)
     def _on_command(self, msg):
+        # checked and its segments computed here, in the subscriber's thread: the loop only joins them
         try:
             traj = trajectory_from_msg(msg)
+            prepared = self.sim.controller.prepare(traj)
+        except TrajectoryError as e:
+            rospy.logerr("agsim sim: %s/command refused (%s): %s", self.ns, tj.ERROR_NAMES.get(e.code, e.code),
+                         e.message)
+            return
         except Exception as e:  # noqa: BLE001 - malformed message
             rospy.logerr("agsim sim: %s/command refused: %s", self.ns, e)
             return
 
         def job():
             try:
-                self.sim.controller.command(traj, self.sim.t, self.sim.q)
+                self.sim.controller.command(traj, self.sim.t, self.sim.q, prepared=prepared)
                 if self.sim.controller.last_warning:
                     rospy.logwarn("agsim sim: %s/command: %s", self.ns, self.sim.controller.last_warning)
             except TrajectoryError as e:
@@ -220,6 +226,11 @@ class SimNode:
             traj = trajectory_from_msg(g.trajectory)
             goal = Goal(_tolerances(g.path_tolerance), _tolerances(g.goal_tolerance),
                         g.goal_time_tolerance.to_sec(), self._goal_done)
+            # checked and its segments computed in this (actionlib's) thread, outside the physics loop
+            prepared = self.sim.controller.prepare(traj, goal)
+        except TrajectoryError as e:
+            self._reject(gh, e.code, e.message)
+            return
         except Exception as e:  # noqa: BLE001 - malformed goal
             self._reject(gh, tj.INVALID_GOAL, f"malformed goal: {e}")
             return
@@ -231,12 +242,11 @@ class SimNode:
                                 "canceled before execution")
                 return
             try:
-                self.sim.controller.command(traj, self.sim.t, self.sim.q, goal)
+                self.sim.controller.command(traj, self.sim.t, self.sim.q, goal, prepared=prepared)
             except TrajectoryError as e:
                 self._reject(gh, e.code, e.message)
                 return
-            if goal.code is None:   # else an empty trajectory: stopped, and _goal_done already answered
-                gh.set_accepted()
+            gh.set_accepted()
             if self.sim.controller.last_warning:
                 rospy.logwarn("agsim sim: goal: %s", self.sim.controller.last_warning)
         self.requests.put(job)
@@ -332,7 +342,7 @@ class SimNode:
             self._publish()
             return True, f"stepped {req.steps} step(s)"
         ok, msg = self.call(job, timeout=max(10.0, req.steps * 0.01))
-        return StepSimulationResponse(ok, msg, rospy.Time.from_sec(self.sim.t))
+        return StepSimulationResponse(ok, msg, self._stamp())
 
     # ------------------------------------------------------------------ loop
     def _sync_wall(self):
@@ -360,8 +370,13 @@ class SimNode:
             self._publish_feedback()
         return k
 
+    def _stamp(self):
+        """The simulation time as an exact rospy.Time (integer nanoseconds: multiples of the step)."""
+        ns = self.sim.t_ns
+        return rospy.Time(ns // 1000000000, ns % 1000000000)
+
     def _publish_clock(self):
-        now = rospy.Time.from_sec(self.sim.t)
+        now = self._stamp()
         self._clock.clock = now
         if self.sim_time:
             _set_rostime(now)
@@ -375,20 +390,21 @@ class SimNode:
 
     def _publish_joint_states(self):
         js = self._js
-        js.header.stamp = rospy.Time.from_sec(self.sim.t)
+        js.header.stamp = self._stamp()
         js.position = self.sim.q.tolist()
         js.velocity = self.sim.qd.tolist()
         js.effort = self.sim.physics.tau.tolist()
         self.pub_js.publish(js)
 
     def _fill_state(self, m):
-        """Stamp, joint names and desired / actual / error of the controller, into a state or feedback message."""
-        c = self.sim.controller
-        m.header.stamp = rospy.Time.from_sec(self.sim.t)
+        """Stamp, joint names and desired / actual / error of the controller, into a state or feedback
+        message; desired is sampled at the stamp, the time of the measured state."""
+        q_des, qd_des, qdd_des = self.sim.controller.desired(self.sim.t)
+        m.header.stamp = self._stamp()
         m.joint_names = list(self.names)
-        m.desired = _point(c.q_des, c.qd_des, c.qdd_des)
+        m.desired = _point(q_des, qd_des, qdd_des)
         m.actual = _point(self.sim.q, self.sim.qd)
-        m.error = _point(c.q_des - self.sim.q, c.qd_des - self.sim.qd)
+        m.error = _point(q_des - self.sim.q, qd_des - self.sim.qd)
         return m
 
     def _publish_state(self):
@@ -407,7 +423,7 @@ class SimNode:
         if not cs and not self.contacts_published:
             return
         m = Contacts()
-        m.header.stamp = rospy.Time.from_sec(self.sim.t)
+        m.header.stamp = self._stamp()
         m.header.frame_id = "world"
         for a, b, depth, pos in cs:
             c = Contact(link_a=a, link_b=b, depth=depth)

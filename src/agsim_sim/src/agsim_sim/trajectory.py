@@ -357,7 +357,8 @@ def validate(traj, controller_joints, limits=None, allow_partial=False):
         if not (d > 0.0).all():
             k = int(np.flatnonzero(~(d > 0.0))[0]) + 1
             raise TrajectoryError(INVALID_GOAL, f"points[{k}].time_from_start ({times[k]} s) is not after "
-                                                f"points[{k - 1}] ({times[k - 1]} s): times must be strictly increasing")
+                                                f"points[{k - 1}] ({times[k - 1]} s): times must be strictly "
+                                                "increasing")
     out = []
     for attr, optional in (("positions", False), ("velocities", True), ("accelerations", True)):
         a = _matrix(points, attr, len(names), names, optional)
@@ -367,13 +368,6 @@ def validate(traj, controller_joints, limits=None, allow_partial=False):
             a = full
         out.append(a)
     pos, vel, acc = out
-    if vel is not None and np.isnan(vel[:, given]).any():
-        k = int(np.flatnonzero(np.isnan(vel[:, given]).any(axis=1))[0])
-        raise TrajectoryError(INVALID_GOAL, f"points[{k}].velocities is empty while other points have velocities: "
-                                            "give velocities for every point or for none")
-    if acc is not None and (vel is None or np.isnan(acc[:, given]).any()):
-        raise TrajectoryError(INVALID_GOAL, "points[].accelerations must be given for every point (or none), "
-                                            "and only together with velocities")
     if limits is not None:
         tol = limits.tolerance
         g = np.flatnonzero(given)
@@ -390,17 +384,38 @@ def validate(traj, controller_joints, limits=None, allow_partial=False):
                 i = int(g[jj])
                 raise TrajectoryError(INVALID_GOAL, f"points[{k}].velocities: {ctrl[i]} = {vel[k, i]:.6g} exceeds "
                                                     f"its velocity limit {limits.velocity[i]:.6g}")
-    coefs = _segment_coefs(times, pos, vel, acc)
+    coefs = _segment_coefs(times, pos, vel, acc, given)
     return Prepared(ctrl, times, pos, vel, acc, given, perm, coefs, float(traj.stamp))
 
 
-def _segment_coefs(times, pos, vel, acc):
-    if times.size < 2:
-        return np.zeros((0, pos.shape[1], 6))
+def _rows_given(a, given):
+    """(m,) bool: the point has this field (rows of an optional field are NaN where it is empty)."""
+    return np.zeros(0, dtype=bool) if a is None else ~np.isnan(a[:, given]).any(axis=1)
 
-    def ends(a):
-        return (None, None) if a is None else (a[:-1], a[1:])
-    return _coefs(np.diff(times), pos[:-1], pos[1:], *ends(vel), *ends(acc))
+
+def _segment_coefs(times, pos, vel, acc, given=None):
+    """Coefficients of the segments between consecutive points; each segment is linear, cubic or quintic
+    by what both of its points give (velocities; velocities and accelerations), as QuinticSplineSegment."""
+    n = pos.shape[1]
+    if times.size < 2:
+        return np.zeros((0, n, 6))
+    given = np.ones(n, dtype=bool) if given is None else given
+    T, p0, p1 = np.diff(times), pos[:-1], pos[1:]
+    out = _coefs(T, p0, p1)
+    if vel is None:
+        return out
+    hv = _rows_given(vel, given)
+    hv = hv[:-1] & hv[1:]
+    v = np.nan_to_num(vel)
+    if hv.any():
+        out = np.where(hv[:, None, None], _coefs(T, p0, p1, v[:-1], v[1:]), out)
+    if acc is not None:
+        ha = _rows_given(acc, given)
+        ha = hv & ha[:-1] & ha[1:]
+        if ha.any():
+            a = np.nan_to_num(acc)
+            out = np.where(ha[:, None, None], _coefs(T, p0, p1, v[:-1], v[1:], a[:-1], a[1:]), out)
+    return out
 
 
 def from_arrays(joint_names, times, positions, velocities=None, accelerations=None, stamp=0.0, limits=None):
@@ -449,8 +464,9 @@ def build(current, now, prep, stamp=None):
     keep = slice(k, k + int(np.count_nonzero(current.starts[k:] < bridge_time)))
     p0, v0, a0 = (x.copy() for x in current.sample(bridge_time))
     t_first = float(abs_t[first])
-    bridge = _coefs(np.array([t_first - bridge_time]), p0[None], pos[:1], v0[None],
-                    None if vel is None else vel[:1], a0[None], None if acc is None else acc[:1])
+    v1 = None if vel is None or np.isnan(vel[0]).any() else vel[:1]
+    a1 = None if v1 is None or acc is None or np.isnan(acc[0]).any() else acc[:1]
+    bridge = _coefs(np.array([t_first - bridge_time]), p0[None], pos[:1], v0[None], v1, a0[None], a1)
     starts = np.concatenate([current.starts[keep], [bridge_time], abs_t[first:-1]])
     ends = np.concatenate([current.ends[keep], [t_first], abs_t[first + 1:]])
     allc = np.concatenate([current.coefs[keep], bridge, coefs])

@@ -156,7 +156,8 @@ class TestBadInput(unittest.TestCase):
         q0 = self.sim.q()
         q1 = q0.copy()
         q1[0] = 0.45 if q0[0] < 0.4 else 0.3
-        state, res = self.sim.run(u.goal_msg(u.min_jerk_msg(q0, q1, 1.0, 11)))
+        duration = max(1.0, 1.875 * abs(q1[0] - q0[0]) / 0.8)   # min-jerk peak speed below the 1 m/s limit
+        state, res = self.sim.run(u.goal_msg(u.min_jerk_msg(q0, q1, duration, 11)))
         self.assertEqual(state, GoalStatus.SUCCEEDED, res.error_string)
         self.assertEqual(res.error_code, R.SUCCESSFUL)
 

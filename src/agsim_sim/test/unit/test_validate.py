@@ -238,7 +238,10 @@ def test_start_state(model, good):
     q = model.start_configuration.copy()
     q[0] += 0.1
     rep = validate_arrays(model.joint_names, t, P, V, A, model=model, start=q, **STATIC)
-    only(rep, "timing")  # the first point at t = 0 is 0.1 m from where the robot is
+    # the first point at t = 0 is 0.1 m from where the robot is: the controller drops it and bridges from
+    # the robot's state to the next point 0.2 s later, far over the acceleration limit
+    assert rep.verdict == FAIL and {"timing", "acceleration"} <= set(rep.failed_checks), rep.summary()
+    assert any(r.startswith("timing:") and "drops it" in r for r in rep.reasons)
     rep = validate_arrays(model.joint_names, t + 1.0, P, V, A, model=model, start=q, **STATIC)
     assert rep.verdict == PASS, rep.summary()  # with 1 s to get there the controller interpolates
 
@@ -264,14 +267,37 @@ def test_extra_obstacle(model, good):
 
 
 def test_dynamic_tracking_tolerance(good):
-    """A controller tolerance tighter than the PD lag: the dynamic check fails on tracking only."""
+    """A controller tolerance tighter than the PD lag: the simulated controller (running the validator's
+    own configuration) aborts PATH_TOLERANCE_VIOLATED and the tracking check names the same tolerance."""
     from agsim_description import load_model
     m = load_model()
     m.config.controller["constraints"]["xgantry_baselink"]["trajectory"] = 0.001
     t, P, V, A = good
     rep = validate_arrays(m.joint_names, t, P, V, A, model=m)
-    only(rep, "tracking")
-    assert rep.violations[0].joint == "xgantry_baselink" and "path tolerance 0.001" in rep.reasons[0]
+    assert rep.verdict == FAIL and rep.failed_checks[0] == "controller", rep.summary()
+    assert "PATH_TOLERANCE_VIOLATED" in rep.reasons[0] and "xgantry_baselink" in rep.reasons[0]
+    assert "(tolerance 0.001)" in rep.reasons[0]
+
+
+def test_validator_judges_with_the_controllers_goal_time(model):
+    """Issue 13 row 1: a planner-style plan (linear, positions only, stopping at the end) that the controller
+    completes within its goal_time (3 s) passes; a settle time shorter than the settling fails it, saying so."""
+    from agsim_sim.execute import execute_trajectory
+    q0 = model.start_configuration
+    q1 = q0.copy()
+    q1[1] += 0.4            # the y carriage: underdamped under the thesis' gains, it rings after a stop
+    t = np.linspace(0.0, 2.0, 9)
+    P = q0 + np.outer(t / 2.0, q1 - q0)
+    sim = execute_trajectory(model.joint_names, t, P, settle_time=0.0)
+    assert sim.success, sim.error_string
+    assert sim.finished_at > 2.0 + 0.05          # the goal needed part of the goal time to settle
+    rep = validate_arrays(model.joint_names, t, P, model=model, max_jump=0)
+    assert rep.checks["controller"]["status"] == "pass", rep.summary()
+    assert rep.dynamic["goal_time"] == 3.0 and "constraints/goal_time" in rep.dynamic["goal_time_source"]
+    assert any("within 3 s after the last point" in n for n in rep.notes)
+    short = validate_arrays(model.joint_names, t, P, model=model, max_jump=0, settle_time=0.01)
+    assert short.checks["controller"]["status"] == "fail"
+    assert "GOAL_TOLERANCE_VIOLATED" in short.reasons[0] and short.dynamic["goal_time"] == 0.01
 
 
 # --- input errors name the line and field ---------------------------------------------------------------

@@ -65,6 +65,9 @@ def build_parser():
                     help="largest change of a joint between consecutive points, rad or m (0: off; default 1.0)")
     ap.add_argument("--clearance", type=float, default=0.0, metavar="M", help="required clearance for collisions")
     ap.add_argument("--dt", type=float, default=0.005, help="dense re-sampling period in s (default 0.005)")
+    ap.add_argument("--settle-time", type=float, default=None, metavar="S",
+                    help="s after the last point the robot may take to meet the goal tolerances in the dynamic "
+                    "check (default: the controller's constraints/goal_time, as the simulator judges a goal)")
     ap.add_argument("-q", "--quiet", action="store_true", help="print only the verdict line")
     ap.add_argument("--serve", action="store_true", help="run a ROS node offering the validate_trajectory service")
     return ap
@@ -82,6 +85,8 @@ def main(argv=None):
         ap.error("PLAN is required (or --serve)")
     if a.dt <= 0 or not np.isfinite(a.dt):
         ap.error("--dt must be > 0")
+    if a.settle_time is not None and not (np.isfinite(a.settle_time) and a.settle_time >= 0):
+        ap.error("--settle-time must be >= 0 s")
     if a.max_jump < 0 or a.clearance < 0:
         ap.error("--max-jump and --clearance must be >= 0")
     from agsim_sim.validate.report import INVALID
@@ -95,7 +100,7 @@ def main(argv=None):
             ap.error(str(e))
     dynamic = False if a.no_dynamic else ("always" if a.dynamic_always else True)
     opt = Options(dynamic=dynamic, workspace=a.workspace, obstacles=a.obstacle, start=start, max_jump=a.max_jump,
-                  clearance=a.clearance, dt=a.dt)
+                  clearance=a.clearance, dt=a.dt, settle_time=a.settle_time)
     rep = validate_file(a.plan, model, opt)
     if a.json:
         text = rep.to_json()

@@ -1,20 +1,32 @@
 """Dynamic check: execute the plan in the offline simulator (agsim_sim.execute) as fast as it runs,
 from a reset to the plan's first point (or the given start), and judge tracking, contacts, torque
-saturation and the controller's tolerances."""
+saturation and the controller's tolerances.
+
+The simulator runs the validator's own model and controller configuration, so its controller
+checks the plan against the same ``tolerances.SegmentTolerances`` the tracking check reads. The
+goal tolerances are judged by that controller within its goal time after the last point
+(``constraints/goal_time``, 3 s in agsim's config), or within ``settle_time`` when given (sent as
+the goal's goal_time_tolerance, as an action client would)."""
 import time
 
 import numpy as np
 
+from agsim_sim.tolerances import SegmentTolerances
 from agsim_sim.validate.collision import quiet_stdout
 from agsim_sim.validate.report import Violation
 
 
+def controller_tolerances(model):
+    """The controller's default tolerances (``tolerances.SegmentTolerances``) of the model's config."""
+    cfg = getattr(model, "config", None)
+    cons = ((cfg.controller or {}).get("constraints", {}) if cfg is not None else {}) or {}
+    return SegmentTolerances.from_config(cons, model.joint_names)
+
+
 def _tolerances(model):
-    """Path and goal position tolerances of the controller config (0 = not enforced), per joint."""
-    cons = (getattr(model, "config", None).controller or {}).get("constraints", {}) if hasattr(model, "config") else {}
-    path = np.array([float((cons.get(j) or {}).get("trajectory", 0.0)) for j in model.joint_names])
-    goal = np.array([float((cons.get(j) or {}).get("goal", 0.0)) for j in model.joint_names])
-    return path, goal, float(cons.get("goal_time", 0.0) or 0.0)
+    """Path and goal position tolerances (0 = not enforced) per joint, and the goal time."""
+    tol = controller_tolerances(model)
+    return tol.path[0].copy(), tol.goal[0].copy(), tol.goal_time
 
 
 def dynamic_check(rep, model, plan, opt):
@@ -25,18 +37,31 @@ def dynamic_check(rep, model, plan, opt):
         rep.notes.append(f"dynamic check not run: agsim_sim.execute unavailable ({e})")
         return
     names = model.joint_names
+    path_tol, goal_tol, goal_time = _tolerances(model)
+    settle = opt.settle_time
+    if settle is not None and not (np.isfinite(settle) and settle >= 0.0):
+        raise ValueError(f"settle_time must be >= 0 s (got {settle})")
+    # None: the controller's own goal_time; > 0 replaces it (goal_time_tolerance); 0 = no extra time (< 0 in a goal)
+    gtt = 0.0 if settle is None else (settle if settle > 0.0 else -1.0)
+    judged_within = goal_time if settle is None else settle
+    source = "the controller's constraints/goal_time" if settle is None else "--settle-time"
+    kw = {"model": model} if hasattr(model, "config") and hasattr(model, "chain") else {}
     t0 = time.monotonic()
     with quiet_stdout():
         res = execute_trajectory(names, plan.times, plan.positions, plan.velocities, plan.accelerations,
                                  start=None if opt.start is None else np.asarray(opt.start, dtype=float),
-                                 gravity=opt.gravity, dt=opt.sim_dt, settle_time=opt.settle_time, record_every=10)
+                                 gravity=opt.gravity, dt=opt.sim_dt, settle_time=0.0, record_every=10,
+                                 goal_time_tolerance=gtt, **kw)
     wall = time.monotonic() - t0
     # the simulator's columns are its controller's joint order; map to the model's
     perm = [list(res.joint_names).index(j) for j in names]
     t = np.asarray(res.t)
     dyn = {"error_code": int(res.error_code), "error_string": res.error_string, "wall_seconds": round(wall, 3),
-           "sim_seconds": float(t[-1]) if t.size else 0.0, "records": int(t.size)}
+           "sim_seconds": float(t[-1]) if t.size else 0.0, "records": int(t.size),
+           "goal_time": float(judged_within), "goal_time_source": source}
     rep.dynamic = dyn
+    rep.notes.append(f"dynamic check: goal tolerances judged by the simulator's controller within "
+                     f"{judged_within:g} s after the last point ({source})")
     if t.size == 0:
         v = Violation("controller", f"controller: the simulator refused the plan ({res.error_code}): "
                       f"{res.error_string}", None, None, None, float(res.error_code), 0.0, 1, "simulation")
@@ -70,8 +95,8 @@ def dynamic_check(rep, model, plan, opt):
                             f"({res.error_code}): {res.error_string}", None, float(getattr(res, "finished_at", np.nan)),
                             None, float(res.error_code), 0.0, 1, "simulation")], "controller")
 
-    # tracking against the configured path tolerance during the plan, goal tolerance at the end
-    path_tol, goal_tol, _ = _tolerances(model)
+    # tracking against the controller's path tolerance during the plan (the goal tolerance at the end is
+    # the controller's verdict above: it is met when the controller ends the goal SUCCESSFUL)
     viols = []
     during = t <= t_last + 1e-9
     for j, jn in enumerate(names):
@@ -83,12 +108,6 @@ def dynamic_check(rep, model, plan, opt):
                                        f"tolerance {path_tol[j]:g} at t={t[k]:.3f} s (max {e_max[j]:.4g}, "
                                        f"RMS {e_rms[j]:.4g})", jn, float(t[k]), None, float(err[k, j]),
                                        float(path_tol[j]), int(bad.sum()), "simulation"))
-        if ok and goal_tol[j] > 0:
-            fe = abs(q[-1, j] - plan.positions[-1, j])
-            if fe > goal_tol[j]:
-                viols.append(Violation("tracking", f"tracking: {jn} ends {fe:.4g} from the last point, over the goal "
-                                       f"tolerance {goal_tol[j]:g}", jn, float(t[-1]), plan.n_points - 1, float(fe),
-                                       float(goal_tol[j]), 1, "simulation"))
     rep.set_check("tracking", "fail" if viols else "pass", joint_max=e_max, joint_rms=e_rms,
                   ee_max=float(ee_err.max()), path_tolerance=path_tol, goal_tolerance=goal_tol)
     rep.fail(viols, "tracking")

@@ -1,44 +1,42 @@
-"""Dense re-sampling of a plan the way a ros_control JointTrajectoryController interpolates it.
+"""Dense re-sampling of a plan through the controller's own trajectory module (``agsim_sim.trajectory``).
 
-Between two points: linear when the plan has positions only, cubic Hermite with velocities,
-quintic with velocities and accelerations (joint_trajectory_controller's QuinticSplineSegment).
+Between two points: linear when the plan has positions only, cubic with velocities, quintic with
+velocities and accelerations (joint_trajectory_controller's QuinticSplineSegment), as the
+simulator's controller draws them; ``as_executed`` also joins the plan onto a hold at the start
+state exactly as the controller joins a goal (first point at t = 0 dropped, bridge from the start).
 """
 import numpy as np
 
+from agsim_sim import trajectory as tj
 
-def segment_positions(t0, t1, q0, q1, v0=None, v1=None, a0=None, a1=None, ts=None):
-    """Positions (len(ts), n) of one segment at absolute times ts in [t0, t1]."""
-    T = t1 - t0
-    s = (np.asarray(ts) - t0)[:, None]
-    if v0 is None:
-        return q0 + (q1 - q0) * (s / T)
-    if a0 is None:
-        c0, c1 = q0, v0
-        c2 = (3 * (q1 - q0) - (2 * v0 + v1) * T) / T ** 2
-        c3 = (2 * (q0 - q1) + (v0 + v1) * T) / T ** 3
-        return c0 + s * (c1 + s * (c2 + s * c3))
-    T2, T3, T4, T5 = T ** 2, T ** 3, T ** 4, T ** 5
-    c0, c1, c2 = q0, v0, 0.5 * a0
-    c3 = (-20 * q0 + 20 * q1 - 3 * a0 * T2 + a1 * T2 - 12 * v0 * T - 8 * v1 * T) / (2 * T3)
-    c4 = (30 * q0 - 30 * q1 + 3 * a0 * T2 - 2 * a1 * T2 + 16 * v0 * T + 14 * v1 * T) / (2 * T4)
-    c5 = (-12 * q0 + 12 * q1 - a0 * T2 + a1 * T2 - 6 * v0 * T - 6 * v1 * T) / (2 * T5)
-    return c0 + s * (c1 + s * (c2 + s * (c3 + s * (c4 + s * c5))))
+
+def _names(n):
+    return [f"j{i}" for i in range(n)]
+
+
+def plan_trajectory(times, P, V=None, A=None):
+    """The controller's segments between the plan's points (a ``trajectory.Trajectory``)."""
+    times = np.asarray(times, dtype=float)
+    P = np.asarray(P, dtype=float)
+    if times.size < 2:
+        return tj.Trajectory.hold(float(times[0]) if times.size else 0.0, P[0])
+    prep = tj.from_arrays(_names(P.shape[1]), times, P, V, A)
+    return tj.Trajectory(times[:-1], times[1:], prep.coefs)
+
+
+def as_executed(times, P, V=None, A=None, start=None):
+    """The trajectory the controller follows for this plan sent with stamp 0 while holding ``start``
+    (default: the first point) at t = 0."""
+    P = np.asarray(P, dtype=float)
+    q0 = P[0] if start is None else np.asarray(start, dtype=float)
+    prep = tj.from_arrays(_names(P.shape[1]), times, P, V, A)
+    traj, _, _, _ = tj.build(tj.Trajectory.hold(0.0, q0), 0.0, prep)
+    return traj
 
 
 def interpolate(times, P, V, A, ts):
     """Positions (len(ts), n) of the whole plan at times ts (held before the first and after the last point)."""
-    ts = np.asarray(ts, dtype=float)
-    out = np.empty((ts.size, P.shape[1]))
-    seg = np.clip(np.searchsorted(times, ts, side="right") - 1, 0, max(len(times) - 2, 0))
-    out[ts <= times[0]] = P[0]
-    out[ts >= times[-1]] = P[-1]
-    inside = (ts > times[0]) & (ts < times[-1])
-    for k in np.unique(seg[inside]):
-        m = inside & (seg == k)
-        out[m] = segment_positions(times[k], times[k + 1], P[k], P[k + 1],
-                                   None if V is None else V[k], None if V is None else V[k + 1],
-                                   None if A is None else A[k], None if A is None else A[k + 1], ts[m])
-    return out
+    return plan_trajectory(times, P, V, A).sample_many(ts)[0]
 
 
 def dense_grid(times, dt=0.005, max_samples=20000):

@@ -13,6 +13,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from agsim_sim.trajectory import Limits
 from agsim_sim.validate import sampling
 from agsim_sim.validate.collision import checker_for
 from agsim_sim.validate.plan import Plan, PlanError, load_plan, plan_from_msg
@@ -38,7 +39,7 @@ class Options:
     rel_tol: float = 1e-6  # relative tolerance on velocity, acceleration and torque limits
     pos_tol: float = 1e-6  # absolute tolerance on position limits (rad or m)
     sim_dt: float = 0.001
-    settle_time: float = 1.0
+    settle_time: Optional[float] = None  # s after the last point the goal may take; None: the controller's goal_time
     gravity: bool = True
     extra: dict = field(default_factory=dict)
 
@@ -132,17 +133,20 @@ def inverse_dynamics(model, Q, QD, QDD):
 
 
 def _limits(model):
+    """(lower, upper, velocity, acceleration, effort) per joint: position and velocity from the controller's
+    own ``trajectory.Limits`` (the object the simulator's controller checks goals against)."""
     cfg = getattr(model, "config", None)
     lo, hi = model.lower.copy(), model.upper.copy()
     vmax = model.velocity_limit.copy()
     amax = np.full(model.n, np.inf)
     if cfg is not None:
+        try:
+            ctrl = Limits.from_config(cfg.joint_limits, model.joint_names)
+            lo, hi, vmax = ctrl.lower.copy(), ctrl.upper.copy(), ctrl.velocity.copy()
+        except (KeyError, TypeError):
+            pass        # a model without a full joint_limits table: the URDF's limits
         for j, name in enumerate(model.joint_names):
             lim = cfg.joint_limits.get(name, {})
-            if lim.get("has_position_limits", True) and "min_position" in lim:
-                lo[j], hi[j] = lim["min_position"], lim["max_position"]
-            if lim.get("has_velocity_limits", True) and "max_velocity" in lim:
-                vmax[j] = lim["max_velocity"]
             if lim.get("has_acceleration_limits", False) and "max_acceleration" in lim:
                 amax[j] = lim["max_acceleration"]
     return lo, hi, vmax, amax, model.effort_limit.copy()
@@ -221,7 +225,8 @@ def _validate_plan(plan, model=None, options=None, **kw):
         if (d > opt.start_tolerance).any():
             j = int(np.argmax(d))
             viols.append(Violation("timing", f"timing: {where(0)} at t=0 is {d[j]:.4g} {_unit(model, j)} away from "
-                                   f"the current state for {names[j]} (the setpoint would jump; give it a time > 0)",
+                                   f"the current state for {names[j]} (the controller drops it and bridges from the "
+                                   "current state to the next point; give it a time > 0)",
                                    names[j], 0.0, 0, float(P[0, j]), float(start[j]),
                                    int((d > opt.start_tolerance).sum()),
                                    "start"))
@@ -250,7 +255,13 @@ def _validate_plan(plan, model=None, options=None, **kw):
     # --- dense re-sampling ---------------------------------------------------------------------------------
     if increasing:
         ts = sampling.dense_grid(times, opt.dt, opt.max_samples)
-        Q = sampling.interpolate(times, P, V, A, ts)
+        # the controller's own splines: joined onto the current state as the controller joins a goal when
+        # the start is given (first point at t=0 dropped, bridge from rest), else from the plan's first state
+        if start is not None:
+            Q = sampling.as_executed(plan.times, plan.positions, plan.velocities, plan.accelerations,
+                                     start).sample_many(ts)[0]
+        else:
+            Q = sampling.interpolate(times, P, V, A, ts)
         QD, QDD = sampling.finite_differences(ts, Q)
         if V is None and len(times) > 1:
             vseg, awp = sampling.waypoint_differences(times, P)
