@@ -20,9 +20,12 @@ catkin_install_python(PROGRAMS scripts/validate test/validate_service_fuzz DESTI
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
   # simulator rostests (test nodes in test/nodes/)
-  catkin_install_python(PROGRAMS test/nodes/test_sim_bad_input.py test/nodes/test_sim_real_time.py
-    test/nodes/test_sim_trajectory.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+  catkin_install_python(PROGRAMS test/nodes/test_sim_bad_input.py test/nodes/test_sim_jtc.py
+    test/nodes/test_sim_real_time.py test/nodes/test_sim_trajectory.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
   add_rostest(test/bad_input.test)
+  # ros_controllers' JointTrajectoryController test cases (peer defaults; stop ramp + partial goals)
+  add_rostest(test/jtc.test)
+  add_rostest(test/jtc_options.test)
   add_rostest(test/real_time.test)
   add_rostest(test/trajectory_gravity.test)
   add_rostest(test/trajectory_no_gravity.test)

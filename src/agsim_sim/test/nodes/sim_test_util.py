@@ -8,7 +8,8 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from agsim_description import load_model
 from agsim_sim.execute import min_jerk, position_ik
-from agsim_sim.msg import FollowJointTrajectoryAction, FollowJointTrajectoryGoal, JointTolerance
+from agsim_sim.msg import (FollowJointTrajectoryAction, FollowJointTrajectoryGoal, JointTolerance,  # noqa: F401
+                           JointTrajectoryControllerState)
 from agsim_sim.srv import ResetJoints
 
 MODEL = load_model()

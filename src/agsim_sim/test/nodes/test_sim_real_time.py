@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""rostest: real_time_factor 1.0 keeps sim time within 5% of wall time over 5 s; pause, step, unpause.
+"""rostest: real_time_factor 1.0 keeps sim time within 5% of wall time over 5 s; pause, step, unpause;
+exact /joint_states stamps, so robot_state_publisher publishes tf for every joint state.
 
 Uses wall time (time.monotonic) for the measurement: rospy time here is sim time.
 """
@@ -12,7 +13,9 @@ import unittest
 import rospy
 import rostest
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
 from std_srvs.srv import Empty
+from tf2_msgs.msg import TFMessage
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import sim_test_util as u  # noqa: E402
@@ -76,6 +79,27 @@ class TestRealTime(unittest.TestCase):
         r = self.step(steps=10)
         self.assertFalse(r.success)
         self.assertIn("pause", r.message)
+
+    def test_3_exact_stamps_and_tf_for_every_joint_state(self):
+        """/joint_states stamps are exact multiples of the publish period (no 1 ns truncation), so
+        robot_state_publisher (50 Hz) publishes tf for every joint state (before: ~20 % skipped)."""
+        self.unpause()
+        js, tf = [], []
+        s1 = rospy.Subscriber("/joint_states", JointState, lambda m: js.append(m.header.stamp.to_nsec()),
+                              queue_size=500)
+        s2 = rospy.Subscriber("/tf", TFMessage, lambda m: tf.append(m.transforms[0].header.stamp.to_nsec()),
+                              queue_size=500)
+        time.sleep(5.0)
+        s1.unregister()
+        s2.unregister()
+        period = int(round(1e9 / rospy.get_param("/joint_state_controller/publish_rate", 50)))
+        self.assertGreater(len(js), 100)
+        self.assertEqual([s for s in js if s % period], [], "stamps off the period grid")
+        inner = set(js[2:-2])        # (the ends of the window may miss the other topic's message)
+        missing = inner - set(tf)
+        rospy.loginfo("tf for %d of %d joint states", len(inner) - len(missing), len(inner))
+        # a loaded machine may make robot_state_publisher drop a message; truncated stamps lost ~20 %
+        self.assertLess(len(missing), 0.03 * len(inner), f"{len(missing)} of {len(inner)} joint states got no tf")
 
 
 if __name__ == "__main__":

@@ -1,0 +1,457 @@
+#!/usr/bin/env python3
+"""rostest: ros_controllers' JointTrajectoryController test cases (joint_trajectory_controller_test.cpp,
+joint_partial_trajectory_controller_test.cpp) against the real sim_node, plus the semantics agsim adds
+to match them (issue 10). Each test names the peer case it ports. Judged on semantics (states, result
+codes, positions reached), never on timing.
+
+Private parameter ~options (default false): the run with stop_trajectory_duration > 0 and
+allow_partial_joints_goal true (jtc_options.test), for the stop-ramp and partial-goal cases. Exact stamps
+and tf for every joint state are tested in real time (test_sim_real_time.py).
+"""
+import os
+import sys
+import time
+import unittest
+
+import actionlib
+import numpy as np
+import rospy
+import rostest
+from actionlib_msgs.msg import GoalStatus
+from trajectory_msgs.msg import JointTrajectory
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import sim_test_util as u  # noqa: E402
+
+from agsim_sim import trajectory as tj  # noqa: E402
+
+NS = "/arm_gantry_controller"
+X, E = 0, 4                                  # x gantry and joint_e move in the test trajectories
+POS_EPS = np.array([0.005, 0.005] + [0.02] * 7)   # "point reached" (a few times the goal tolerances)
+
+
+def traj_msg():
+    """The peer's ``traj``: three waypoints with velocities, moving x (+0.3 m) and joint_e (+0.3 rad)."""
+    q = [u.START.copy() for _ in range(3)]
+    v = [np.zeros(9) for _ in range(3)]
+    for k in range(3):
+        q[k][X] += 0.1 * (k + 1)
+        q[k][E] += 0.1 * (k + 1)
+    v[0][X] = v[1][X] = 0.1
+    v[0][E] = v[1][E] = 0.1
+    return u.trajectory_msg([1.0, 2.0, 3.0], q, v)
+
+
+def home_msg():
+    """The peer's ``traj_home``: back to the start in one point."""
+    return u.trajectory_msg([2.0], [u.START], [np.zeros(9)])
+
+
+class TestJTC(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node("test_sim_jtc")
+        cls.sim = u.SimClient()
+        cls.client2 = actionlib.SimpleActionClient(u.ACTION, u.FollowJointTrajectoryAction)
+        assert cls.client2.wait_for_server(rospy.Duration(30.0))
+        cls.state = None
+        cls.states = []
+        rospy.Subscriber(f"{NS}/state", u.JointTrajectoryControllerState, cls._on_state, queue_size=50)
+        cls.cmd = rospy.Publisher(f"{NS}/command", JointTrajectory, queue_size=10)
+        cls.options = bool(rospy.get_param("~options", False))
+        rospy.sleep(0.5)
+
+    @classmethod
+    def _on_state(cls, msg):
+        cls.state = msg
+        cls.states.append(msg)
+
+    # ------------------------------------------------------------------ helpers
+    def setUp(self):
+        self.sim.reset(u.START)
+        self.wait_for_stop()
+
+    def publish(self, msg):
+        while self.cmd.get_num_connections() == 0:
+            rospy.sleep(0.05)
+        self.cmd.publish(msg)
+
+    def wait_for_stop(self, timeout=20.0, vel=0.01):
+        """Wait (sim time) until every joint is slower than ``vel`` for 0.2 s."""
+        deadline = rospy.Time.now() + rospy.Duration(timeout)
+        still_since = None
+        while rospy.Time.now() < deadline:
+            js = self.sim.js
+            if js is not None and np.max(np.abs(js.velocity)) < vel:
+                still_since = still_since or rospy.Time.now()
+                if (rospy.Time.now() - still_since).to_sec() > 0.2:
+                    return True
+            else:
+                still_since = None
+            rospy.sleep(0.02)
+        return False
+
+    def wait_until_moving(self, joint=X, timeout=10.0):
+        q0 = self.sim.q()[joint]
+        deadline = rospy.Time.now() + rospy.Duration(timeout)
+        while abs(self.sim.q()[joint] - q0) < 0.002 and rospy.Time.now() < deadline:
+            rospy.sleep(0.01)
+        self.assertGreater(abs(self.sim.q()[joint] - q0), 0.002, "the trajectory did not start")
+
+    def assert_reached(self, point, what=""):
+        err = np.abs(self.sim.q() - np.asarray(point.positions))
+        self.assertTrue((err < POS_EPS).all(), f"{what}: error {np.round(err, 4)}")
+
+    def wait_result(self, client, timeout=30.0):
+        self.assertTrue(client.wait_for_result(rospy.Duration(timeout)), "no result in time")
+        return client.get_state(), client.get_result()
+
+    def wait_active(self, client, timeout=10.0):
+        deadline = rospy.Time.now() + rospy.Duration(timeout)
+        while client.get_state() in (GoalStatus.PENDING,) and rospy.Time.now() < deadline:
+            rospy.sleep(0.005)
+        return client.get_state()
+
+    def fresh_state(self):
+        t = rospy.Time.now()
+        deadline = time.monotonic() + 10.0
+        while (self.state is None or self.state.header.stamp <= t) and time.monotonic() < deadline:
+            rospy.sleep(0.01)
+        return self.state
+
+    # ------------------------------------------------------------------ controller state API
+    def test_state_topic_consistency(self):
+        """peer: stateTopicConsistency; agsim: desired is sampled at the stamp, error = desired - actual."""
+        s = self.fresh_state()
+        self.assertEqual(list(s.joint_names), u.NAMES)
+        for f in (s.desired.positions, s.desired.velocities, s.desired.accelerations, s.actual.positions,
+                  s.actual.velocities, s.error.positions, s.error.velocities):
+            self.assertEqual(len(f), 9)
+        self.assertEqual(len(s.actual.accelerations), 0)
+        self.assertEqual(len(s.error.accelerations), 0)
+        np.testing.assert_array_equal(np.subtract(s.desired.positions, s.actual.positions), s.error.positions)
+        np.testing.assert_array_equal(np.subtract(s.desired.velocities, s.actual.velocities), s.error.velocities)
+
+    # ------------------------------------------------------------------ invalid messages
+    def test_invalid_messages(self):
+        """peer: invalidMessages (and the partial-joint test's invalidMessages in the options run)."""
+        base = traj_msg()
+        cases = []
+        if not self.options:
+            one = u.trajectory_msg([1.0], [[0.3]], names=[u.NAMES[0]])
+            cases.append(("partial joints", one, tj.INVALID_JOINTS))
+        bad = traj_msg()
+        bad.joint_names[0] = "bad_name"
+        cases.append(("bad joint name", bad, tj.INVALID_JOINTS))
+        nopos = traj_msg()
+        nopos.points[0].positions = []
+        cases.append(("no position data", nopos, tj.INVALID_GOAL))
+        size = traj_msg()
+        size.points[0].positions = size.points[0].positions[:-1]
+        cases.append(("incompatible data sizes", size, tj.INVALID_GOAL))
+        notinc = traj_msg()
+        notinc.points[2].time_from_start = notinc.points[1].time_from_start
+        cases.append(("non-increasing times", notinc, tj.INVALID_GOAL))
+        cases.append(("empty goal, no joint names", JointTrajectory(), tj.INVALID_JOINTS))
+        if not self.options:
+            cases.append(("empty goal, partial joints", JointTrajectory(joint_names=u.NAMES[:3]), tj.INVALID_JOINTS))
+        del base
+        for name, t, code in cases:
+            state, res = self.sim.run(u.goal_msg(t), timeout=20.0)
+            self.assertEqual(state, GoalStatus.REJECTED, name)
+            self.assertEqual(res.error_code, code, f"{name}: {res.error_string}")
+
+    # ------------------------------------------------------------------ uninterrupted execution
+    def test_topic_single_traj(self):
+        """peer: topicSingleTraj."""
+        t = traj_msg()
+        self.publish(t)
+        self.wait_until_moving()
+        rospy.sleep(3.0)
+        self.assertTrue(self.wait_for_stop())
+        s = self.fresh_state()
+        np.testing.assert_allclose(s.desired.positions, t.points[-1].positions, atol=1e-12)
+        np.testing.assert_allclose(s.desired.velocities, 0.0, atol=1e-12)
+        self.assert_reached(t.points[-1], "topicSingleTraj")
+
+    def test_action_single_traj(self):
+        """peer: actionSingleTraj; feedback desired sampled at its stamp, joint names the controller's."""
+        t = traj_msg()
+        state, res = self.sim.run(u.goal_msg(t))
+        self.assertEqual(state, GoalStatus.SUCCEEDED, res.error_string)
+        self.assertEqual(res.error_code, tj.SUCCESSFUL)
+        self.assertTrue(self.sim.feedback)
+        fb = self.sim.feedback[-1]
+        self.assertEqual(list(fb.joint_names), u.NAMES)
+        np.testing.assert_array_equal(np.subtract(fb.desired.positions, fb.actual.positions), fb.error.positions)
+        self.assertTrue(self.wait_for_stop())
+        np.testing.assert_allclose(self.fresh_state().desired.positions, t.points[-1].positions, atol=1e-12)
+        self.assert_reached(t.points[-1], "actionSingleTraj")
+
+    def test_joint_reordering(self):
+        """peer: jointReordering."""
+        t = home_msg()
+        q1 = u.START.copy()
+        q1[X], q1[E] = 0.35, 0.2
+        t.points[0].positions = list(q1)
+        order = [E, 1, 2, 3, X, 5, 6, 7, 8]          # x and joint_e swapped
+        t.joint_names = [u.NAMES[i] for i in order]
+        t.points[0].positions = [q1[i] for i in order]
+        t.points[0].velocities = [0.0] * 9
+        state, res = self.sim.run(u.goal_msg(t))
+        self.assertEqual(state, GoalStatus.SUCCEEDED, res.error_string)
+        self.assertTrue(self.wait_for_stop())
+        np.testing.assert_allclose(self.fresh_state().desired.positions, q1, atol=1e-12)
+
+    # ------------------------------------------------------------------ replacement
+    def test_topic_replaces_topic_traj(self):
+        """peer: topicReplacesTopicTraj."""
+        self.publish(traj_msg())
+        self.wait_until_moving()
+        rospy.sleep(1.0)
+        self.publish(home_msg())
+        rospy.sleep(2.0)
+        self.assertTrue(self.wait_for_stop())
+        self.assert_reached(home_msg().points[-1], "back home")
+
+    def test_action_replaces_action_traj(self):
+        """peer: actionReplacesActionTraj."""
+        self.sim.client.send_goal(u.goal_msg(traj_msg()))
+        self.wait_until_moving()
+        rospy.sleep(1.0)
+        self.client2.send_goal(u.goal_msg(home_msg()))
+        state, _ = self.wait_result(self.sim.client)
+        self.assertEqual(state, GoalStatus.PREEMPTED)
+        state, res = self.wait_result(self.client2)
+        self.assertEqual(state, GoalStatus.SUCCEEDED, res.error_string)
+        self.assertTrue(self.wait_for_stop())
+        self.assert_reached(home_msg().points[-1], "back home")
+
+    def test_action_replaces_topic_traj(self):
+        """peer: actionReplacesTopicTraj."""
+        self.publish(traj_msg())
+        self.wait_until_moving()
+        rospy.sleep(1.0)
+        state, res = self.sim.run(u.goal_msg(home_msg()))
+        self.assertEqual(state, GoalStatus.SUCCEEDED, res.error_string)
+        self.assertTrue(self.wait_for_stop())
+        self.assert_reached(home_msg().points[-1], "back home")
+
+    def test_topic_replaces_action_traj(self):
+        """peer: topicReplacesActionTraj."""
+        self.sim.client.send_goal(u.goal_msg(traj_msg()))
+        self.wait_until_moving()
+        rospy.sleep(1.0)
+        self.publish(home_msg())
+        state, _ = self.wait_result(self.sim.client)
+        self.assertEqual(state, GoalStatus.PREEMPTED)
+        rospy.sleep(2.0)
+        self.assertTrue(self.wait_for_stop())
+        self.assert_reached(home_msg().points[-1], "back home")
+
+    # ------------------------------------------------------------------ cancel / stop
+    def _moved_away(self):
+        self.assertGreater(abs(self.sim.q()[X] - u.START[X]), 0.01, "did not move away from the start")
+
+    def test_empty_topic_cancels_topic_traj(self):
+        """peer: emptyTopicCancelsTopicTraj."""
+        self.publish(traj_msg())
+        self.wait_until_moving()
+        rospy.sleep(1.0)
+        self.publish(JointTrajectory())
+        self.assertTrue(self.wait_for_stop())
+        self._moved_away()
+        self.assertLess(self.sim.q()[X], u.START[X] + 0.29, "stopped on the way")
+
+    def test_empty_topic_cancels_action_traj(self):
+        """peer: emptyTopicCancelsActionTraj."""
+        self.sim.client.send_goal(u.goal_msg(traj_msg()))
+        self.wait_until_moving()
+        rospy.sleep(1.0)
+        self.publish(JointTrajectory())
+        state, _ = self.wait_result(self.sim.client)
+        self.assertEqual(state, GoalStatus.PREEMPTED)
+        self.assertTrue(self.wait_for_stop())
+        self._moved_away()
+
+    def test_empty_action_cancels_topic_traj(self):
+        """peer: emptyActionCancelsTopicTraj: an empty goal with the right joints stops and SUCCEEDS."""
+        self.publish(traj_msg())
+        self.wait_until_moving()
+        rospy.sleep(1.0)
+        state, res = self.sim.run(u.goal_msg(JointTrajectory(joint_names=list(u.NAMES))))
+        self.assertEqual(state, GoalStatus.SUCCEEDED, res.error_string)
+        self.assertTrue(self.wait_for_stop())
+        self._moved_away()
+        self.assertLess(self.sim.q()[X], u.START[X] + 0.29, "stopped on the way")
+
+    def test_empty_action_cancels_action_traj(self):
+        """peer: emptyActionCancelsActionTraj."""
+        self.sim.client.send_goal(u.goal_msg(traj_msg()))
+        self.wait_until_moving()
+        rospy.sleep(1.0)
+        self.client2.send_goal(u.goal_msg(JointTrajectory(joint_names=list(reversed(u.NAMES)))))
+        state, _ = self.wait_result(self.sim.client)
+        self.assertEqual(state, GoalStatus.PREEMPTED)
+        state, res = self.wait_result(self.client2)
+        self.assertEqual(state, GoalStatus.SUCCEEDED, res.error_string)
+        self.assertTrue(self.wait_for_stop())
+        self._moved_away()
+
+    def test_cancel_action_goal(self):
+        """peer: cancelActionGoal."""
+        self.sim.client.send_goal(u.goal_msg(traj_msg()))
+        self.wait_until_moving()
+        rospy.sleep(1.0)
+        self.sim.client.cancel_goal()
+        state, _ = self.wait_result(self.sim.client)
+        self.assertEqual(state, GoalStatus.PREEMPTED)
+        self.assertTrue(self.wait_for_stop())
+        self.assertLess(self.sim.q()[X], u.START[X] + 0.29, "stopped on the way")
+
+    def test_stop_holds_or_ramps(self):
+        """peer: emptyTopicCancelsActionTrajWithDelay (stop_trajectory_duration > 0: the desired velocity
+        ramps to 0 without reversing) and ...WithDelayStopZero (0: desired = the measured position at once)."""
+        t = traj_msg()
+        t.points = t.points[:1]
+        t.points[0].time_from_start = rospy.Duration(4.0)
+        t.points[0].velocities = [0.0] * 9
+        self.sim.client.send_goal(u.goal_msg(t))
+        self.wait_until_moving()
+        rospy.sleep(2.0)
+        del self.states[:]
+        q_at = self.sim.q()
+        self.publish(JointTrajectory())
+        state, _ = self.wait_result(self.sim.client)
+        self.assertEqual(state, GoalStatus.PREEMPTED)
+        self.assertTrue(self.wait_for_stop())
+        s = self.fresh_state()
+        vx = [m.desired.velocities[X] for m in self.states]
+        self.assertGreaterEqual(min(vx), -1e-9, "desired velocity reversed")
+        if self.options:     # ramp over 0.5 s from the desired state: ends beyond where it was
+            self.assertGreater(s.desired.positions[X], q_at[X] + 0.005)
+        else:                # hold where the robot was when the stop arrived
+            self.assertLess(abs(s.desired.positions[X] - q_at[X]), 0.01)
+            self.assertEqual(s.desired.velocities[X], 0.0)
+
+    # ------------------------------------------------------------------ old points
+    def test_ignore_old_topic_traj(self):
+        """peer: ignoreOldTopicTraj."""
+        t = traj_msg()
+        self.publish(t)
+        self.wait_until_moving()
+        rospy.sleep(1.0)
+        old = home_msg()
+        old.header.stamp = rospy.Time.now() - old.points[-1].time_from_start - rospy.Duration(0.5)
+        self.publish(old)
+        rospy.sleep(2.5)
+        self.assertTrue(self.wait_for_stop())
+        self.assert_reached(t.points[-1], "original trajectory end (not home)")
+
+    def test_ignore_old_action_traj(self):
+        """peer: ignoreOldActionTraj (and ignoreSingleOldActionTraj)."""
+        t = traj_msg()
+        self.sim.client.send_goal(u.goal_msg(t))
+        self.wait_until_moving()
+        rospy.sleep(1.0)
+        old = home_msg()
+        old.header.stamp = rospy.Time.now() - old.points[-1].time_from_start - rospy.Duration(0.5)
+        self.client2.send_goal(u.goal_msg(old))
+        state, res = self.wait_result(self.client2)
+        self.assertEqual(state, GoalStatus.REJECTED)
+        self.assertEqual(res.error_code, tj.OLD_HEADER_TIMESTAMP, res.error_string)
+        state, res = self.wait_result(self.sim.client)
+        self.assertEqual(state, GoalStatus.SUCCEEDED, res.error_string)
+        self.assertTrue(self.wait_for_stop())
+        self.assert_reached(t.points[-1], "original trajectory end (not home)")
+
+    def test_ignore_partially_old_action_traj(self):
+        """peer: ignorePartiallyOldActionTraj (negative time_from_start) and the same past by the stamp."""
+        first = traj_msg()
+        first.points = first.points[:-1]
+        self.sim.client.send_goal(u.goal_msg(first))
+        self.wait_until_moving()
+        rospy.sleep(1.0)
+        t = traj_msg()
+        t.points[0].time_from_start = rospy.Duration(-0.1)
+        self.client2.send_goal(u.goal_msg(t))
+        self.assertEqual(self.wait_active(self.client2), GoalStatus.ACTIVE)
+        state, _ = self.wait_result(self.sim.client)
+        self.assertEqual(state, GoalStatus.PREEMPTED)
+        state, res = self.wait_result(self.client2)
+        self.assertEqual(state, GoalStatus.SUCCEEDED, res.error_string)
+        self.assertTrue(self.wait_for_stop())
+        self.assert_reached(t.points[-1], "partially old goal")
+        # past by the stamp: the first point 0.5 s ago is dropped, the rest executes
+        h = u.trajectory_msg([0.5, 2.5], [u.START, u.START], [np.zeros(9)] * 2)
+        h.header.stamp = rospy.Time.now() - rospy.Duration(1.0)
+        state, res = self.sim.run(u.goal_msg(h))
+        self.assertEqual(state, GoalStatus.SUCCEEDED, res.error_string)
+        self.assertTrue(self.wait_for_stop())
+        self.assert_reached(h.points[-1], "stamp partially old goal")
+
+    def test_first_point_at_zero_is_dropped(self):
+        """agsim (init_joint_trajectory.h): a first point at t=0 with stamp 0 is dropped silently, so the
+        desired state is continuous from the current one (it does not jump to that point)."""
+        q_far = u.START.copy()
+        q_far[X] += 0.2
+        q1 = u.START.copy()
+        q1[X] += 0.05
+        t = u.trajectory_msg([0.0, 2.0], [q_far, q1], [np.zeros(9)] * 2)
+        del self.states[:]
+        state, res = self.sim.run(u.goal_msg(t))
+        self.assertEqual(state, GoalStatus.SUCCEEDED, res.error_string)
+        xs = [m.desired.positions[X] for m in self.states]
+        self.assertLess(max(xs), q1[X] + 1e-9, "desired jumped to the dropped first point")
+
+    # ------------------------------------------------------------------ tolerances
+    def test_path_tolerance_violation_aborts_and_continues(self):
+        """peer: pathToleranceViolation (+ SingleJoint): ABORTED PATH_TOLERANCE_VIOLATED naming the joint,
+        and the controller keeps executing to the trajectory's end (ros_controllers#48)."""
+        t = traj_msg()
+        state, res = self.sim.run(u.goal_msg(t, path_tol={u.NAMES[E]: 1e-5}))
+        self.assertEqual(state, GoalStatus.ABORTED)
+        self.assertEqual(res.error_code, tj.PATH_TOLERANCE_VIOLATED, res.error_string)
+        self.assertIn(u.NAMES[E], res.error_string)
+        rospy.sleep(3.0)
+        self.assertTrue(self.wait_for_stop())
+        self.assert_reached(t.points[-1], "execution continued after the abort")
+
+    def test_goal_tolerance_violation(self):
+        """peer: goalToleranceViolation (+ SingleJoint): path tolerances removed (-1), an unreachable goal
+        tolerance on one joint: ABORTED GOAL_TOLERANCE_VIOLATED naming it; goal_time_tolerance < 0 means 0,
+        so the verdict comes at the trajectory's end and the goal never stays active."""
+        t = traj_msg()
+        g = u.goal_msg(t, path_tol={j: -1.0 for j in u.NAMES}, goal_tol={u.NAMES[X]: 1e-9}, goal_time=-1.0)
+        t0 = rospy.Time.now()
+        state, res = self.sim.run(g)
+        self.assertEqual(state, GoalStatus.ABORTED)
+        self.assertEqual(res.error_code, tj.GOAL_TOLERANCE_VIOLATED, res.error_string)
+        self.assertIn(u.NAMES[X], res.error_string)
+        self.assertIn("goal_time 0 s", res.error_string)
+        self.assertLess((rospy.Time.now() - t0).to_sec(), 3.0 + 2.5, "the verdict waited for a goal time")
+
+    # ------------------------------------------------------------------ partial goals (options run)
+    def test_partial_goals(self):
+        """peer (joint_partial_trajectory_controller_test): allowPartialTrajIfSpecified, topicSinglePartialTraj,
+        actionSinglePartialTraj: the joints not named keep their trajectory (here: holding)."""
+        if not self.options:
+            self.skipTest("allow_partial_joints_goal is false in this run (see test_invalid_messages)")
+        q = self.sim.q()
+        t = u.trajectory_msg([1.5], [[u.START[E] + 0.2]], [[0.0]], names=[u.NAMES[E]])
+        state, res = self.sim.run(u.goal_msg(t))
+        self.assertEqual(state, GoalStatus.SUCCEEDED, res.error_string)
+        self.assertTrue(self.wait_for_stop())
+        s = self.fresh_state()
+        self.assertAlmostEqual(s.desired.positions[E], u.START[E] + 0.2, places=12)
+        others = [i for i in range(9) if i != E]
+        np.testing.assert_allclose(np.asarray(s.desired.positions)[others], q[others], atol=1e-3)
+        t.points[0].positions = [u.START[E]]
+        self.publish(t)
+        rospy.sleep(2.0)
+        self.assertTrue(self.wait_for_stop())
+        self.assertLess(abs(self.sim.q()[E] - u.START[E]), 0.02)
+
+
+if __name__ == "__main__":
+    rostest.rosrun("agsim_sim", "test_sim_jtc", TestJTC)
