@@ -155,23 +155,61 @@ class Segment:
 
 
 class Trajectory:
-    """Contiguous segments (arrays: starts, ends (m,), coefs (m, n, 6)), sampled with a moving cursor.
+    """Contiguous segments (starts, ends (m,); coefficients (m, n, 6)), sampled with a moving cursor.
 
-    At time t the active segment is the last one whose start is <= t (the first before any).
+    At time t the active segment is the last one whose start is <= t (the first before any). The
+    coefficients are stored in two blocks, ``coefs`` (the head) and an optional ``tail`` = (coefs,
+    end positions), so that joining a long prepared trajectory references its arrays instead of
+    copying them. ``p1``: the head's end positions when known.
     """
 
-    def __init__(self, starts, ends, coefs):
+    def __init__(self, starts, ends, coefs, p1=None, tail=None):
         self.starts = np.asarray(starts, dtype=float)
         self.ends = np.asarray(ends, dtype=float)
-        self.coefs = np.asarray(coefs, dtype=float)
         if self.starts.size == 0:
             raise ValueError("a trajectory needs at least one segment")
-        dur = np.maximum(self.ends - self.starts, 0.0)
-        self._p0 = self.coefs[:, :, 0]
-        self._p1 = _eval(self.coefs, dur)[0]
-        self._zero = np.zeros(self.coefs.shape[1])
+        hc = np.asarray(coefs, dtype=float)
+        self._nh = nh = hc.shape[0]
+        if p1 is None:
+            p1 = _eval(hc, np.maximum(self.ends[:nh] - self.starts[:nh], 0.0))[0]
+        self._blocks = [(hc, hc[:, :, 0], np.asarray(p1, dtype=float))]
+        if tail is not None:
+            tc, tp1 = tail
+            self._blocks.append((tc, tc[:, :, 0], tp1))
+        if self.starts.size != nh + (0 if tail is None else tail[0].shape[0]):
+            raise ValueError("starts / ends and coefficients differ in length")
+        self._zero = np.zeros(hc.shape[1])
         self._zero.flags.writeable = False
         self._k = 0
+
+    @property
+    def coefs(self):
+        """All coefficients (m, n, 6) (a copy when the trajectory has a tail)."""
+        return self._blocks[0][0] if len(self._blocks) == 1 else np.concatenate([b[0] for b in self._blocks])
+
+    def _seg(self, k):
+        """(coefs (n, 6), start position, end position) of segment k."""
+        if k < self._nh:
+            c, p0, p1 = self._blocks[0]
+        else:
+            c, p0, p1 = self._blocks[1]
+            k -= self._nh
+        return c[k], p0[k], p1[k]
+
+    def take(self, ks):
+        """(coefs, start positions, end positions) of segments ``ks`` (arrays, copies)."""
+        ks = np.asarray(ks, dtype=int)
+        c, p0, p1 = self._blocks[0]
+        if len(self._blocks) == 1:
+            return c[ks], p0[ks], p1[ks]
+        head = ks < self._nh
+        tc, tp0, tp1 = self._blocks[1]
+        n = c.shape[1]
+        oc, o0, o1 = np.empty((ks.size, n, 6)), np.empty((ks.size, n)), np.empty((ks.size, n))
+        oc[head], o0[head], o1[head] = c[ks[head]], p0[ks[head]], p1[ks[head]]
+        kt = ks[~head] - self._nh
+        oc[~head], o0[~head], o1[~head] = tc[kt], tp0[kt], tp1[kt]
+        return oc, o0, o1
 
     @classmethod
     def hold(cls, t, q):
@@ -201,7 +239,7 @@ class Trajectory:
         return self.starts.size
 
     def segment(self, k):
-        return Segment(self.starts[k], self.ends[k], self.coefs[k])
+        return Segment(self.starts[k], self.ends[k], self._seg(k)[0])
 
     def find(self, t):
         """Index of the segment active at ``t``."""
@@ -221,10 +259,11 @@ class Trajectory:
         """Desired (position, velocity, acceleration) at ``t`` (arrays shared until the next call)."""
         k = self.find(t)
         t0, t1 = self.starts[k], self.ends[k]
+        c, p0, p1 = self._seg(k)
         if t1 <= t0 or t < t0:
-            return self._p0[k], self._zero, self._zero
+            return p0, self._zero, self._zero
         if t >= t1:
-            return self._p1[k], self._zero, self._zero
+            return p1, self._zero, self._zero
         s = t - t0
         s2 = s * s
         s3 = s2 * s
@@ -233,7 +272,7 @@ class Trajectory:
         B[1, 0], B[2, 0], B[3, 0], B[4, 0], B[5, 0] = s, s2, s3, s4, s4 * s
         B[2, 1], B[3, 1], B[4, 1], B[5, 1] = 2.0 * s, 3.0 * s2, 4.0 * s3, 5.0 * s4
         B[3, 2], B[4, 2], B[5, 2] = 6.0 * s, 12.0 * s2, 20.0 * s3
-        r = self.coefs[k] @ B
+        r = c @ B
         return r[:, 0], r[:, 1], r[:, 2]
 
     def sample_many(self, ts):
@@ -242,10 +281,11 @@ class Trajectory:
         k = np.maximum(np.searchsorted(self.starts, ts, side="right") - 1, 0)
         t0, t1 = self.starts[k], self.ends[k]
         inside = (t1 > t0) & (ts >= t0) & (ts < t1)
-        p, v, a = _eval(self.coefs[k], np.where(inside, ts - t0, 0.0))
+        c, p0, p1 = self.take(k)
+        p, v, a = _eval(c, np.where(inside, ts - t0, 0.0))
         after = ~inside & (ts >= t1) & (t1 > t0)
-        p[after] = self._p1[k[after]]
-        p[~inside & ~after] = self._p0[k[~inside & ~after]]
+        p[after] = p1[after]
+        p[~inside & ~after] = p0[~inside & ~after]
         v[~inside] = 0.0
         a[~inside] = 0.0
         return p, v, a
@@ -300,6 +340,18 @@ def _check_joint_names(names, controller_joints, allow_partial):
 def _matrix(points, attr, n, names, optional):
     """(m, n) array of one field of every point (rows of NaN where an optional field is empty)."""
     rows = [getattr(p, attr) for p in points]
+    lens = set(map(len, (r for r in rows if r is not None)))
+    if None not in rows and lens == {n}:       # the common case: every point complete, one array op
+        try:
+            a = np.array(rows, dtype=float)
+        except (TypeError, ValueError):
+            raise TrajectoryError(INVALID_GOAL, f"points[].{attr} is not numeric") from None
+        bad = ~np.isfinite(a)
+        if bad.any():
+            k, j = (int(x) for x in np.argwhere(bad)[0])
+            raise TrajectoryError(INVALID_GOAL, f"points[{k}].{attr}[{j}] ({names[j]}) is {a[k, j]!r}: "
+                                                "values must be finite")
+        return a
     empty = [r is None or len(r) == 0 for r in rows]
     if optional and all(empty):
         return None
@@ -346,12 +398,18 @@ def validate(traj, controller_joints, limits=None, allow_partial=False):
     if m == 0:
         z = np.zeros((0, n))
         return Prepared(ctrl, np.zeros(0), z, None, None, given, perm, np.zeros((0, n, 6)), float(traj.stamp))
-    times = np.empty(m)
-    for k, pt in enumerate(points):
-        t = pt.time_from_start
-        if t is None or not math.isfinite(t):
-            raise TrajectoryError(INVALID_GOAL, f"points[{k}].time_from_start is {t!r}: must be finite")
-        times[k] = t
+    try:
+        times = np.fromiter((pt.time_from_start for pt in points), float, m)
+    except (TypeError, ValueError):
+        times = np.full(m, np.nan)
+    if not np.isfinite(times).all():
+        k = int(np.flatnonzero(~np.isfinite(times))[0])
+        t = points[k].time_from_start
+        if t is not None and isinstance(t, float) and math.isfinite(t):     # (a later entry failed to convert)
+            k = next(i for i, pt in enumerate(points) if not isinstance(pt.time_from_start, (int, float))
+                     or not math.isfinite(pt.time_from_start))
+            t = points[k].time_from_start
+        raise TrajectoryError(INVALID_GOAL, f"points[{k}].time_from_start is {t!r}: must be finite")
     if m > 1:
         d = np.diff(times)
         if not (d > 0.0).all():
@@ -461,7 +519,7 @@ def build(current, now, prep, stamp=None):
         coefs = _segment_coefs(abs_t[first:], pos, vel, acc)
     bridge_time = max(start, now)
     k = current.find(now)
-    keep = slice(k, k + int(np.count_nonzero(current.starts[k:] < bridge_time)))
+    keep = np.arange(k, k + int(np.count_nonzero(current.starts[k:] < bridge_time)))
     p0, v0, a0 = (x.copy() for x in current.sample(bridge_time))
     t_first = float(abs_t[first])
     v1 = None if vel is None or np.isnan(vel[0]).any() else vel[:1]
@@ -469,5 +527,8 @@ def build(current, now, prep, stamp=None):
     bridge = _coefs(np.array([t_first - bridge_time]), p0[None], pos[:1], v0[None], v1, a0[None], a1)
     starts = np.concatenate([current.starts[keep], [bridge_time], abs_t[first:-1]])
     ends = np.concatenate([current.ends[keep], [t_first], abs_t[first + 1:]])
-    allc = np.concatenate([current.coefs[keep], bridge, coefs])
-    return Trajectory(starts, ends, allc), bridge_time, float(abs_t[-1]), first
+    kc, _, kp1 = current.take(keep)
+    head = np.concatenate([kc, bridge])
+    head_p1 = np.concatenate([kp1, pos[:1]])
+    # the new segments are referenced, not copied: their end positions are the points' positions
+    return (Trajectory(starts, ends, head, head_p1, (coefs, pos[1:])), bridge_time, float(abs_t[-1]), first)

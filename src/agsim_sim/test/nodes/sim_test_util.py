@@ -8,9 +8,9 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from agsim_description import load_model
 from agsim_sim.execute import min_jerk, position_ik
-from agsim_sim.msg import (FollowJointTrajectoryAction, FollowJointTrajectoryGoal, JointTolerance,  # noqa: F401
-                           JointTrajectoryControllerState)
-from agsim_sim.srv import ResetJoints
+from agsim_msgs.srv import ResetJoints
+from control_msgs.msg import (FollowJointTrajectoryAction, FollowJointTrajectoryGoal, JointTolerance,  # noqa: F401
+                              JointTrajectoryControllerState)
 
 MODEL = load_model()
 CFG = MODEL.config

@@ -18,6 +18,7 @@ import numpy as np
 import rospy
 import rostest
 from actionlib_msgs.msg import GoalStatus
+from control_msgs.srv import QueryTrajectoryState
 from trajectory_msgs.msg import JointTrajectory
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -59,6 +60,8 @@ class TestJTC(unittest.TestCase):
         rospy.Subscriber(f"{NS}/state", u.JointTrajectoryControllerState, cls._on_state, queue_size=50)
         cls.cmd = rospy.Publisher(f"{NS}/command", JointTrajectory, queue_size=10)
         cls.options = bool(rospy.get_param("~options", False))
+        rospy.wait_for_service(f"{NS}/query_state", 30.0)
+        cls.query = rospy.ServiceProxy(f"{NS}/query_state", QueryTrajectoryState)
         rospy.sleep(0.5)
 
     @classmethod
@@ -132,6 +135,24 @@ class TestJTC(unittest.TestCase):
         np.testing.assert_array_equal(np.subtract(s.desired.positions, s.actual.positions), s.error.positions)
         np.testing.assert_array_equal(np.subtract(s.desired.velocities, s.actual.velocities), s.error.velocities)
 
+    def test_query_state_service_consistency(self):
+        """peer: queryStateServiceConsistency; agsim: while moving, query_state at a state message's stamp
+        returns that message's desired state (both sample the same trajectory at the same time)."""
+        r = self.query(rospy.Time.now())
+        self.assertEqual(list(r.name), u.NAMES)
+        for f in (r.position, r.velocity, r.acceleration):
+            self.assertEqual(len(f), 9)
+        self.publish(traj_msg())
+        self.wait_until_moving()
+        s = self.fresh_state()
+        r = self.query(s.header.stamp)
+        np.testing.assert_allclose(r.position, s.desired.positions, atol=1e-12)
+        np.testing.assert_allclose(r.velocity, s.desired.velocities, atol=1e-12)
+        self.assertGreater(abs(r.velocity[X]), 0.01)
+        with self.assertRaises(rospy.ServiceException):          # before the trajectory's start
+            self.query(rospy.Time(0, 1000))
+        self.publish(JointTrajectory())
+
     # ------------------------------------------------------------------ invalid messages
     def test_invalid_messages(self):
         """peer: invalidMessages (and the partial-joint test's invalidMessages in the options run)."""
@@ -173,6 +194,10 @@ class TestJTC(unittest.TestCase):
         np.testing.assert_allclose(s.desired.positions, t.points[-1].positions, atol=1e-12)
         np.testing.assert_allclose(s.desired.velocities, 0.0, atol=1e-12)
         self.assert_reached(t.points[-1], "topicSingleTraj")
+        r = self.query(rospy.Time.now())
+        np.testing.assert_allclose(r.position, s.desired.positions, atol=1e-12)
+        np.testing.assert_allclose(r.velocity, s.desired.velocities, atol=1e-12)
+        np.testing.assert_allclose(r.acceleration, s.desired.accelerations, atol=1e-12)
 
     def test_action_single_traj(self):
         """peer: actionSingleTraj; feedback desired sampled at its stamp, joint names the controller's."""
