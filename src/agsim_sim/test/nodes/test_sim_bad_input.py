@@ -119,7 +119,9 @@ class TestBadInput(unittest.TestCase):
         q1 = u.START.copy()
         q1[0] = 0.6
         self.cmd.publish(u.min_jerk_msg(u.START, q1, 1.0, 11))
-        rospy.sleep(3.0)
+        deadline = rospy.Time.now() + rospy.Duration(10.0)     # sim time: the command may arrive late under load
+        while abs(self.sim.q()[0] - 0.6) >= 0.002 and rospy.Time.now() < deadline:
+            rospy.sleep(0.1)
         self.assertLess(abs(self.sim.q()[0] - 0.6), 0.002)
         self.valid_goal_executes()
 
@@ -137,8 +139,9 @@ class TestBadInput(unittest.TestCase):
         q1 = u.START.copy()
         q1[0] = 2.5
         # as fast as possible, wall-clock latencies are seconds of sim time: send the empty trajectory
-        # once the gantry is seen moving, well before the end of the 12 s trajectory
-        self.sim.client.send_goal(u.goal_msg(u.min_jerk_msg(u.START, q1, 12.0)))
+        # once the gantry is seen moving, well before the end of the 40 s trajectory (a loaded machine makes
+        # wall-clock latencies many seconds of sim time)
+        self.sim.client.send_goal(u.goal_msg(u.min_jerk_msg(u.START, q1, 40.0)))
         deadline = time.monotonic() + 30.0
         while self.sim.q()[0] < 0.5 and time.monotonic() < deadline:
             time.sleep(0.005)

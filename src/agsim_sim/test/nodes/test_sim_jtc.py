@@ -19,11 +19,13 @@ import rospy
 import rostest
 from actionlib_msgs.msg import GoalStatus
 from control_msgs.srv import QueryTrajectoryState
+from std_srvs.srv import Empty
 from trajectory_msgs.msg import JointTrajectory
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import sim_test_util as u  # noqa: E402
 
+from agsim_msgs.srv import StepSimulation  # noqa: E402
 from agsim_sim import trajectory as tj  # noqa: E402
 
 NS = "/arm_gantry_controller"
@@ -31,16 +33,21 @@ X, E = 0, 4                                  # x gantry and joint_e move in the 
 POS_EPS = np.array([0.005, 0.005] + [0.02] * 7)   # "point reached" (a few times the goal tolerances)
 
 
-def traj_msg():
-    """The peer's ``traj``: three waypoints with velocities, moving x (+0.3 m) and joint_e (+0.3 rad)."""
+def traj_msg(scale=1.0):
+    """The peer's ``traj``: three waypoints with velocities, moving x (+0.3 m) and joint_e (+0.3 rad) in
+    3 s * ``scale`` (the trajectories to be replaced are slowed down: as fast as possible, a wall-clock
+    latency is seconds of sim time on a loaded machine)."""
     q = [u.START.copy() for _ in range(3)]
     v = [np.zeros(9) for _ in range(3)]
     for k in range(3):
         q[k][X] += 0.1 * (k + 1)
         q[k][E] += 0.1 * (k + 1)
-    v[0][X] = v[1][X] = 0.1
-    v[0][E] = v[1][E] = 0.1
-    return u.trajectory_msg([1.0, 2.0, 3.0], q, v)
+    v[0][X] = v[1][X] = 0.1 / scale
+    v[0][E] = v[1][E] = 0.1 / scale
+    return u.trajectory_msg([1.0 * scale, 2.0 * scale, 3.0 * scale], q, v)
+
+
+SLOW = 4.0
 
 
 def home_msg():
@@ -110,9 +117,9 @@ class TestJTC(unittest.TestCase):
         return client.get_state(), client.get_result()
 
     def wait_active(self, client, timeout=10.0):
-        deadline = rospy.Time.now() + rospy.Duration(timeout)
-        while client.get_state() in (GoalStatus.PENDING,) and rospy.Time.now() < deadline:
-            rospy.sleep(0.005)
+        deadline = time.monotonic() + timeout            # wall time: also while the simulation is paused
+        while client.get_state() in (GoalStatus.PENDING,) and time.monotonic() < deadline:
+            time.sleep(0.005)
         return client.get_state()
 
     def fresh_state(self):
@@ -231,7 +238,7 @@ class TestJTC(unittest.TestCase):
     # ------------------------------------------------------------------ replacement
     def test_topic_replaces_topic_traj(self):
         """peer: topicReplacesTopicTraj."""
-        self.publish(traj_msg())
+        self.publish(traj_msg(SLOW))
         self.wait_until_moving()
         rospy.sleep(1.0)
         self.publish(home_msg())
@@ -241,7 +248,7 @@ class TestJTC(unittest.TestCase):
 
     def test_action_replaces_action_traj(self):
         """peer: actionReplacesActionTraj."""
-        self.sim.client.send_goal(u.goal_msg(traj_msg()))
+        self.sim.client.send_goal(u.goal_msg(traj_msg(SLOW)))
         self.wait_until_moving()
         rospy.sleep(1.0)
         self.client2.send_goal(u.goal_msg(home_msg()))
@@ -254,7 +261,7 @@ class TestJTC(unittest.TestCase):
 
     def test_action_replaces_topic_traj(self):
         """peer: actionReplacesTopicTraj."""
-        self.publish(traj_msg())
+        self.publish(traj_msg(SLOW))
         self.wait_until_moving()
         rospy.sleep(1.0)
         state, res = self.sim.run(u.goal_msg(home_msg()))
@@ -264,7 +271,7 @@ class TestJTC(unittest.TestCase):
 
     def test_topic_replaces_action_traj(self):
         """peer: topicReplacesActionTraj."""
-        self.sim.client.send_goal(u.goal_msg(traj_msg()))
+        self.sim.client.send_goal(u.goal_msg(traj_msg(SLOW)))
         self.wait_until_moving()
         rospy.sleep(1.0)
         self.publish(home_msg())
@@ -280,7 +287,7 @@ class TestJTC(unittest.TestCase):
 
     def test_empty_topic_cancels_topic_traj(self):
         """peer: emptyTopicCancelsTopicTraj."""
-        self.publish(traj_msg())
+        self.publish(traj_msg(SLOW))
         self.wait_until_moving()
         rospy.sleep(1.0)
         self.publish(JointTrajectory())
@@ -290,7 +297,7 @@ class TestJTC(unittest.TestCase):
 
     def test_empty_topic_cancels_action_traj(self):
         """peer: emptyTopicCancelsActionTraj."""
-        self.sim.client.send_goal(u.goal_msg(traj_msg()))
+        self.sim.client.send_goal(u.goal_msg(traj_msg(SLOW)))
         self.wait_until_moving()
         rospy.sleep(1.0)
         self.publish(JointTrajectory())
@@ -301,7 +308,7 @@ class TestJTC(unittest.TestCase):
 
     def test_empty_action_cancels_topic_traj(self):
         """peer: emptyActionCancelsTopicTraj: an empty goal with the right joints stops and SUCCEEDS."""
-        self.publish(traj_msg())
+        self.publish(traj_msg(SLOW))
         self.wait_until_moving()
         rospy.sleep(1.0)
         state, res = self.sim.run(u.goal_msg(JointTrajectory(joint_names=list(u.NAMES))))
@@ -312,7 +319,7 @@ class TestJTC(unittest.TestCase):
 
     def test_empty_action_cancels_action_traj(self):
         """peer: emptyActionCancelsActionTraj."""
-        self.sim.client.send_goal(u.goal_msg(traj_msg()))
+        self.sim.client.send_goal(u.goal_msg(traj_msg(SLOW)))
         self.wait_until_moving()
         rospy.sleep(1.0)
         self.client2.send_goal(u.goal_msg(JointTrajectory(joint_names=list(reversed(u.NAMES)))))
@@ -325,7 +332,7 @@ class TestJTC(unittest.TestCase):
 
     def test_cancel_action_goal(self):
         """peer: cancelActionGoal."""
-        self.sim.client.send_goal(u.goal_msg(traj_msg()))
+        self.sim.client.send_goal(u.goal_msg(traj_msg(SLOW)))
         self.wait_until_moving()
         rospy.sleep(1.0)
         self.sim.client.cancel_goal()
@@ -392,7 +399,7 @@ class TestJTC(unittest.TestCase):
 
     def test_ignore_partially_old_action_traj(self):
         """peer: ignorePartiallyOldActionTraj (negative time_from_start) and the same past by the stamp."""
-        first = traj_msg()
+        first = traj_msg(SLOW)
         first.points = first.points[:-1]
         self.sim.client.send_goal(u.goal_msg(first))
         self.wait_until_moving()
@@ -455,6 +462,61 @@ class TestJTC(unittest.TestCase):
         self.assertIn(u.NAMES[X], res.error_string)
         self.assertIn("goal_time 0 s", res.error_string)
         self.assertLess((rospy.Time.now() - t0).to_sec(), 3.0 + 2.5, "the verdict waited for a goal time")
+
+    def test_large_goal(self):
+        """agsim (issue 10): a 100 000-point goal is checked and its segments built outside the physics
+        loop (the stall figure is measured at real time, see the README); it is accepted and followed
+        point for point: query_state at a point's time returns it. Sent while paused, so the start is known."""
+        if self.options:
+            self.skipTest("run once (jtc.test)")
+        n = 100_000
+        t = np.linspace(1e-4, 10.0, n)
+        P = np.tile(u.START, (n, 1))
+        V = np.zeros_like(P)
+        P[:, X] += 0.05 * (1.0 - np.cos(np.pi * t / 10.0))
+        V[:, X] = 0.05 * np.pi / 10.0 * np.sin(np.pi * t / 10.0)
+        msg = u.trajectory_msg(t, P, V)
+        pause, unpause = (rospy.ServiceProxy(f"/sim/{w}", Empty) for w in ("pause", "unpause"))
+        pause()
+        try:
+            t0 = rospy.ServiceProxy("/sim/step", StepSimulation)(steps=1).sim_time   # the goal starts here
+            self.sim.client.send_goal(u.goal_msg(msg))
+            self.assertEqual(self.wait_active(self.sim.client, timeout=60.0), GoalStatus.ACTIVE)
+        finally:
+            unpause()
+        state, res = self.wait_result(self.sim.client, timeout=120.0)
+        self.assertEqual(state, GoalStatus.SUCCEEDED, res.error_string)
+        for k in (1, 12345, 67890, n - 1):
+            r = self.query(t0 + rospy.Duration.from_sec(t[k]))
+            np.testing.assert_allclose(r.position, P[k], atol=1e-9, err_msg=f"point {k}")
+
+    def test_validator_agrees_with_the_sim(self):
+        """issue 13 row 1: planner-style plans (waypoints with velocities, from and to rest) drawn with a fixed
+        seed: every plan sim_node SUCCEEDS on is not failed by the validator's controller check (it judges
+        with the controller's goal_time, 3 s)."""
+        if self.options:
+            self.skipTest("run once (jtc.test)")
+        from agsim_sim.validate import validate_arrays
+        rng = np.random.default_rng(7)
+        lo, hi = u.MODEL.lower, u.MODEL.upper
+        succeeded = 0
+        for case in range(4):
+            q0 = self.sim.q()
+            goal = np.clip(q0 + rng.uniform(-1, 1, 9) * np.array([0.4, 0.3] + [0.3] * 7), lo + 0.05, hi - 0.05)
+            s = np.array([0.0, 0.3, 0.7, 1.0])
+            P = q0 + np.outer(s, goal - q0) + np.outer(np.sin(np.pi * s), rng.uniform(-0.05, 0.05, 9))
+            times = np.array([0.0, 1.2, 2.6, 4.0])
+            V = np.gradient(P, times, axis=0)
+            V[0] = V[-1] = 0.0
+            rep = validate_arrays(u.NAMES, times, P, V, start=q0, max_jump=0)
+            state, res = self.sim.run(u.goal_msg(u.trajectory_msg(times, P, V)))
+            rospy.loginfo("plan %d: sim %s (%s); validator controller %s, verdict %s", case, state, res.error_string,
+                          rep.checks["controller"]["status"], rep.verdict)
+            if state == GoalStatus.SUCCEEDED:
+                succeeded += 1
+                self.assertNotEqual(rep.checks["controller"]["status"], "fail", rep.summary())
+            self.wait_for_stop()
+        self.assertGreater(succeeded, 0, "no plan succeeded: the comparison tested nothing")
 
     # ------------------------------------------------------------------ partial goals (options run)
     def test_partial_goals(self):

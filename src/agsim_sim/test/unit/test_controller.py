@@ -266,3 +266,17 @@ def test_new_goal_preempts_and_bridges():
     np.testing.assert_allclose(q_des, before, atol=1e-3)    # continuous: the bridge starts at the desired state
     plant.run(2.0)
     assert seen2 and seen2[0][0] == tj.SUCCESSFUL
+
+
+def test_partial_goal_in_the_future():
+    """peer (partial test): executeParitalActionTrajInFuture: the named joint waits for the stamp, the other
+    keeps its trajectory."""
+    c = JointTrajectoryController(NAMES, {**CFG, "allow_partial_joints_goal": True})
+    plant = Plant(c, (0.1, 0.0))
+    seen, cb = done_recorder()
+    c.command(traj((0.5, [0.3], [0.0]), names=["b"], stamp=1.0), 0.0, plant.q, Goal(on_done=cb))
+    plant.run(0.9)
+    np.testing.assert_allclose(plant.q, [0.1, 0.0], atol=1e-6)
+    plant.run(2.0)
+    assert seen and seen[0][0] == tj.SUCCESSFUL
+    np.testing.assert_allclose(plant.q, [0.1, 0.3], atol=0.01)

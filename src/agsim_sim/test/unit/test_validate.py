@@ -290,7 +290,7 @@ def test_validator_judges_with_the_controllers_goal_time(model):
     P = q0 + np.outer(t / 2.0, q1 - q0)
     sim = execute_trajectory(model.joint_names, t, P, settle_time=0.0)
     assert sim.success, sim.error_string
-    assert sim.finished_at > 2.0 + 0.05          # the goal needed part of the goal time to settle
+    assert sim.finished_at > 2.0 + 1.0   # it settles more than the old fixed 1 s settle_time after the last point
     rep = validate_arrays(model.joint_names, t, P, model=model, max_jump=0)
     assert rep.checks["controller"]["status"] == "pass", rep.summary()
     assert rep.dynamic["goal_time"] == 3.0 and "constraints/goal_time" in rep.dynamic["goal_time_source"]
