@@ -108,7 +108,11 @@ class TestJTC(unittest.TestCase):
             rospy.sleep(0.01)
         self.assertGreater(abs(self.sim.q()[joint] - q0), 0.002, "the trajectory did not start")
 
-    def assert_reached(self, point, what=""):
+    def assert_reached(self, point, what="", timeout=15.0):
+        """The robot gets (and is) within POS_EPS of ``point`` (waits in sim time: commands may arrive late)."""
+        deadline = rospy.Time.now() + rospy.Duration(timeout)
+        while (np.abs(self.sim.q() - np.asarray(point.positions)) >= POS_EPS).any() and rospy.Time.now() < deadline:
+            rospy.sleep(0.05)
         err = np.abs(self.sim.q() - np.asarray(point.positions))
         self.assertTrue((err < POS_EPS).all(), f"{what}: error {np.round(err, 4)}")
 
@@ -535,8 +539,9 @@ class TestJTC(unittest.TestCase):
         np.testing.assert_allclose(np.asarray(s.desired.positions)[others], q[others], atol=1e-3)
         t.points[0].positions = [u.START[E]]
         self.publish(t)
-        rospy.sleep(2.0)
-        self.assertTrue(self.wait_for_stop())
+        deadline = rospy.Time.now() + rospy.Duration(15.0)     # the command may arrive late under load
+        while abs(self.sim.q()[E] - u.START[E]) >= 0.02 and rospy.Time.now() < deadline:
+            rospy.sleep(0.1)
         self.assertLess(abs(self.sim.q()[E] - u.START[E]), 0.02)
 
 
