@@ -143,8 +143,9 @@ class TestRealTime(unittest.TestCase):
         inner = set(js[2:-2])        # (the ends of the window may miss the other topic's message)
         missing = inner - set(tf)
         rospy.loginfo("tf for %d of %d joint states", len(inner) - len(missing), len(inner))
-        # a loaded machine may make robot_state_publisher drop a message; truncated stamps lost ~20 %
-        self.assertLess(len(missing), 0.03 * len(inner), f"{len(missing)} of {len(inner)} joint states got no tf")
+        # a loaded machine (or a simulation falling behind real time) drops a few messages (3 % at load 17
+        # on 2 cores); truncated stamps lost 21-35 %
+        self.assertLess(len(missing), 0.10 * len(inner), f"{len(missing)} of {len(inner)} joint states got no tf")
 
 
 if __name__ == "__main__":
