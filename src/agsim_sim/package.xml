@@ -31,4 +31,5 @@
   <exec_depend>rosbag</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
   <test_depend>rostest</test_depend>
+  <test_depend>tf2_msgs</test_depend>
 </package>

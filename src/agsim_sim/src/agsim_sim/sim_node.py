@@ -17,7 +17,11 @@ controller_namespace (arm_gantry_controller), initial_positions (thesis start), 
 synchronous_publish (default: true when real_time_factor is 0, else false; true writes /clock and
 /joint_states from the loop's thread: faster, and no message is dropped, but the simulation then
 waits for a stalled subscriber; in real time the default hands them to queue threads instead).
-The controller namespace is filled from agsim_description's controllers.yaml when it has no gains.
+The controller namespace is filled from agsim_description's controllers.yaml when it has no gains;
+its parameters (constraints, stop_trajectory_duration, allow_partial_joints_goal, ...) and the
+controller's semantics are ros_controllers' (see agsim_sim/README.md); <controller>/query_state is
+control_msgs/QueryTrajectoryState. Goals are checked and built in the callback threads; stamps are
+exact (integer nanoseconds of sim time); state and feedback sample desired at their stamp.
 """
 import math
 import queue
@@ -35,6 +39,7 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import Empty, EmptyResponse
 from control_msgs.msg import (FollowJointTrajectoryAction, FollowJointTrajectoryFeedback,
                               FollowJointTrajectoryResult, JointTrajectoryControllerState)
+from control_msgs.srv import QueryTrajectoryState, QueryTrajectoryStateResponse
 from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg, JointTrajectoryPoint
 
 from agsim_description import config_dir, load_model, urdf_path
@@ -133,6 +138,7 @@ class SimNode:
             rospy.Service("/sim/pause", Empty, self._srv_pause),
             rospy.Service("/sim/unpause", Empty, self._srv_unpause),
             rospy.Service("/sim/step", StepSimulation, self._srv_step),
+            rospy.Service(f"/{self.ns}/query_state", QueryTrajectoryState, self._srv_query_state),
         ]
         self.add_extra_interfaces()
         self.action.start()
@@ -202,15 +208,21 @@ class SimNode:
 
     # ------------------------------------------------------------------ callbacks (ROS threads)
     def _on_command(self, msg):
+        # checked and its segments computed here, in the subscriber's thread: the loop only joins them
         try:
             traj = trajectory_from_msg(msg)
+            prepared = self.sim.controller.prepare(traj)
+        except TrajectoryError as e:
+            rospy.logerr("agsim sim: %s/command refused (%s): %s", self.ns, tj.ERROR_NAMES.get(e.code, e.code),
+                         e.message)
+            return
         except Exception as e:  # noqa: BLE001 - malformed message
             rospy.logerr("agsim sim: %s/command refused: %s", self.ns, e)
             return
 
         def job():
             try:
-                self.sim.controller.command(traj, self.sim.t, self.sim.q)
+                self.sim.controller.command(traj, self.sim.t, self.sim.q, prepared=prepared)
                 if self.sim.controller.last_warning:
                     rospy.logwarn("agsim sim: %s/command: %s", self.ns, self.sim.controller.last_warning)
             except TrajectoryError as e:
@@ -224,6 +236,11 @@ class SimNode:
             traj = trajectory_from_msg(g.trajectory)
             goal = Goal(_tolerances(g.path_tolerance), _tolerances(g.goal_tolerance),
                         g.goal_time_tolerance.to_sec(), self._goal_done)
+            # checked and its segments computed in this (actionlib's) thread, outside the physics loop
+            prepared = self.sim.controller.prepare(traj, goal)
+        except TrajectoryError as e:
+            self._reject(gh, e.code, e.message)
+            return
         except Exception as e:  # noqa: BLE001 - malformed goal
             self._reject(gh, tj.INVALID_GOAL, f"malformed goal: {e}")
             return
@@ -235,12 +252,11 @@ class SimNode:
                                 "canceled before execution")
                 return
             try:
-                self.sim.controller.command(traj, self.sim.t, self.sim.q, goal)
+                self.sim.controller.command(traj, self.sim.t, self.sim.q, goal, prepared=prepared)
             except TrajectoryError as e:
                 self._reject(gh, e.code, e.message)
                 return
-            if goal.code is None:   # else an empty trajectory: stopped, and _goal_done already answered
-                gh.set_accepted()
+            gh.set_accepted()
             if self.sim.controller.last_warning:
                 rospy.logwarn("agsim sim: goal: %s", self.sim.controller.last_warning)
         self.requests.put(job)
@@ -312,6 +328,15 @@ class SimNode:
             raise ValueError(f"position: outside the joint limits for {', '.join(bad)}")
         return q
 
+    def _srv_query_state(self, req):
+        """QueryTrajectoryState: the controller's desired state at req.time (the trajectory is read, not changed)."""
+        try:
+            p, v, a = self.sim.controller.query(req.time.to_nsec() * 1e-9)
+        except ValueError as e:
+            rospy.logerr("agsim sim: %s/query_state: %s", self.ns, e)
+            raise rospy.ServiceException(str(e)) from None
+        return QueryTrajectoryStateResponse(list(self.names), p[0].tolist(), v[0].tolist(), a[0].tolist())
+
     def _srv_pause(self, _req):
         def job():
             self.paused = True
@@ -340,7 +365,7 @@ class SimNode:
             self._publish()
             return True, f"stepped {req.steps} step(s)"
         ok, msg = self.call(job, timeout=max(10.0, req.steps * 0.01))
-        return StepSimulationResponse(ok, msg, rospy.Time.from_sec(self.sim.t))
+        return StepSimulationResponse(ok, msg, self._stamp())
 
     # ------------------------------------------------------------------ heartbeat
     def _start_status(self, rate):
@@ -367,7 +392,7 @@ class SimNode:
         m.header.stamp = rospy.Time.from_sec(time.time())   # wall time: sim time may stand still
         m.state = SimStatus.STEPPING if self.stepping else SimStatus.PAUSED if self.paused else SimStatus.RUNNING
         t = self.sim.t
-        m.sim_time = rospy.Time.from_sec(t)
+        m.sim_time = self._stamp()
         m.steps = int(self.sim.steps)
         dw = time.monotonic() - last_wall
         m.real_time_factor = (t - last_sim) / dw if dw > 0.0 else 0.0
@@ -400,8 +425,13 @@ class SimNode:
             self._publish_feedback()
         return k
 
+    def _stamp(self):
+        """The simulation time as an exact rospy.Time (integer nanoseconds: multiples of the step)."""
+        ns = self.sim.t_ns
+        return rospy.Time(ns // 1000000000, ns % 1000000000)
+
     def _publish_clock(self):
-        now = rospy.Time.from_sec(self.sim.t)
+        now = self._stamp()
         self._clock.clock = now
         if self.sim_time:
             _set_rostime(now)
@@ -415,20 +445,21 @@ class SimNode:
 
     def _publish_joint_states(self):
         js = self._js
-        js.header.stamp = rospy.Time.from_sec(self.sim.t)
+        js.header.stamp = self._stamp()
         js.position = self.sim.q.tolist()
         js.velocity = self.sim.qd.tolist()
         js.effort = self.sim.physics.tau.tolist()
         self.pub_js.publish(js)
 
     def _fill_state(self, m):
-        """Stamp, joint names and desired / actual / error of the controller, into a state or feedback message."""
-        c = self.sim.controller
-        m.header.stamp = rospy.Time.from_sec(self.sim.t)
+        """Stamp, joint names and desired / actual / error of the controller, into a state or feedback
+        message; desired is sampled at the stamp, the time of the measured state."""
+        q_des, qd_des, qdd_des = self.sim.controller.desired(self.sim.t)
+        m.header.stamp = self._stamp()
         m.joint_names = list(self.names)
-        m.desired = _point(c.q_des, c.qd_des, c.qdd_des)
+        m.desired = _point(q_des, qd_des, qdd_des)
         m.actual = _point(self.sim.q, self.sim.qd)
-        m.error = _point(c.q_des - self.sim.q, c.qd_des - self.sim.qd)
+        m.error = _point(q_des - self.sim.q, qd_des - self.sim.qd)
         return m
 
     def _publish_state(self):
@@ -447,7 +478,7 @@ class SimNode:
         if not cs and not self.contacts_published:
             return
         m = Contacts()
-        m.header.stamp = rospy.Time.from_sec(self.sim.t)
+        m.header.stamp = self._stamp()
         m.header.frame_id = "world"
         for a, b, depth, pos in cs:
             c = Contact(link_a=a, link_b=b, depth=depth)
