@@ -56,6 +56,7 @@ include_directories(SYSTEM ${EIGEN3_INCLUDE_DIRS} ${OMPL_INCLUDE_DIRS} ${orocos_
 add_library(${PROJECT_NAME}_core
   src/collision_checker.cpp
   src/planner.cpp
+  src/request_limits.cpp
   src/robot_model.cpp
   src/time_parameterization.cpp
 )

@@ -1,5 +1,7 @@
 #include "agsim_planning/collision_checker.h"
 
+#include "agsim_planning/request_limits.h"
+
 #include <btBulletCollisionCommon.h>
 #include <yaml-cpp/yaml.h>
 
@@ -184,6 +186,9 @@ void CollisionChecker::setPadding(double padding)
 
 void CollisionChecker::setObstacles(const std::vector<WorldObstacle>& obstacles)
 {
+  const std::string bound = checkObstacles(obstacles);  // request_limits.h: count, sizes, poses
+  if (!bound.empty())
+    throw std::invalid_argument(bound);
   std::set<std::string> names;
   for (const auto& l : model_->links())
     names.insert(l.name);

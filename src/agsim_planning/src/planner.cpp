@@ -1,5 +1,7 @@
 #include "agsim_planning/planner.h"
 
+#include "agsim_planning/request_limits.h"
+
 #include <kdl/chainiksolverpos_lma.hpp>
 #include <kdl/chainjnttojacsolver.hpp>
 #include <kdl/jntarray.hpp>
@@ -125,16 +127,22 @@ public:
     const std::size_t n = si_->getStateDimension();
     Config a = toConfig(s1, n), b = toConfig(s2, n);
     const RobotModel& m = *planner_->model();
-    int steps = std::max(1, static_cast<int>(std::ceil(m.motionBound(a, b) / planner_->planResolution())));
+    const double count = sampleCount(m.motionBound(a, b), planner_->planResolution());
+    if (!(count <= limits::kMaxDenseSamples))
+    {
+      ++invalid_;  // cannot be checked: not valid
+      return false;
+    }
+    const std::size_t steps = static_cast<std::size_t>(count);
     Config c(n);
-    for (int k = 1; k <= steps; ++k)
+    for (std::size_t k = 1; k <= steps; ++k)
     {
       double t = static_cast<double>(k) / steps;
       for (std::size_t i = 0; i < n; ++i)
         c[i] = a[i] + t * (b[i] - a[i]);
       if (!planner_->stateValid(c))
       {
-        double tl = static_cast<double>(k - 1) / steps;
+        double tl = static_cast<double>(k - 1) / static_cast<double>(steps);
         if (last.first)
           si_->getStateSpace()->interpolate(s1, s2, tl, last.first);
         last.second = tl;
@@ -186,15 +194,18 @@ bool Planner::stateValid(const Config& q, Contact* c)
 
 bool Planner::motionValid(const Config& a, const Config& b, double resolution)
 {
-  int steps = std::max(1, static_cast<int>(std::ceil(model_->motionBound(a, b) / resolution)));
+  const double count = sampleCount(model_->motionBound(a, b), resolution);
+  if (!(count <= limits::kMaxDenseSamples))
+    return false;  // too many samples to check: never reported as valid
+  const std::size_t steps = static_cast<std::size_t>(count);
   Config c(a.size());
   // check the interior in a bisection-like order (coarse first) so that collisions are found early
   std::vector<char> done(steps + 1, 0);
-  for (int stride = 1 << 20; stride >= 1; stride >>= 1)
+  for (std::size_t stride = std::size_t(1) << 22; stride >= 1; stride >>= 1)
   {
     if (stride > steps)
       continue;
-    for (int k = stride; k <= steps; k += stride)
+    for (std::size_t k = stride; k <= steps; k += stride)
     {
       if (done[k])
         continue;
@@ -219,39 +230,117 @@ double Planner::denseResolution() const
 
 bool Planner::checkPathDense(const std::vector<Config>& path, std::string* why, double resolution)
 {
-  if (resolution <= 0.0)
-    resolution = denseResolution();
+  DenseCheck d = denseCheck(path, resolution, now() + limits::kMaxCheckTime);
+  if (!d.valid() && why)
+    *why = d.message;
+  return d.valid();
+}
+
+DenseCheck Planner::denseCheck(const std::vector<Config>& path, double resolution, double deadline)
+{
+  DenseCheck d;
+  d.resolution = resolution > 0.0 ? resolution : denseResolution();
+  if (path.empty())
+  {
+    d.status = CheckStatus::Invalid;
+    d.message = "trajectory has no points: nothing to check";
+    return d;
+  }
+  // count the samples first (in double: no overflow), refuse before any work when over the bound
+  std::vector<double> steps(path.size(), 0.0);
+  for (std::size_t i = 1; i < path.size(); ++i)
+  {
+    steps[i] = sampleCount(model_->motionBound(path[i - 1], path[i]), d.resolution);
+    d.samples += steps[i];
+  }
+  d.samples += 1.0;
+  if (!(d.samples <= limits::kMaxDenseSamples))
+  {
+    d.message = "not checked: the dense check at " + fmtd(d.resolution, 4) + " m needs " + fmtd(d.samples, 4) +
+                " samples, over the bound of " + fmtd(limits::kMaxDenseSamples, 4) + " (use a coarser resolution)";
+    return d;
+  }
   Contact c;
+  std::size_t done = 0;
   for (std::size_t i = 0; i < path.size(); ++i)
   {
     if (!stateValid(path[i], &c))
     {
-      if (why)
-        *why = "waypoint " + std::to_string(i) + " invalid" + (c.first.empty() ? " (limits)" : ": " + contactText(c));
-      return false;
+      d.status = CheckStatus::Invalid;
+      d.message = "waypoint " + std::to_string(i) + " invalid" + (c.first.empty() ? " (limits)" : ": " + contactText(c));
+      return d;
     }
     if (i == 0)
       continue;
     const Config& a = path[i - 1];
     const Config& b = path[i];
-    int steps = std::max(1, static_cast<int>(std::ceil(model_->motionBound(a, b) / resolution)));
+    const std::size_t n = static_cast<std::size_t>(steps[i]);
     Config q(a.size());
-    for (int k = 1; k < steps; ++k)
+    for (std::size_t k = 1; k < n; ++k)
     {
-      double t = static_cast<double>(k) / steps;
+      if ((++done & 255u) == 0 && now() > deadline)
+      {
+        d.status = CheckStatus::NotChecked;
+        d.message = "not checked: the time limit ran out at segment " + std::to_string(i - 1) + "-" +
+                    std::to_string(i) + " of " + std::to_string(path.size() - 1) + " (" + fmtd(d.samples, 4) +
+                    " samples at " + fmtd(d.resolution, 4) + " m)";
+        return d;
+      }
+      double t = static_cast<double>(k) / static_cast<double>(n);
       for (std::size_t j = 0; j < a.size(); ++j)
         q[j] = a[j] + t * (b[j] - a[j]);
       c = Contact();
       if (!stateValid(q, &c))
       {
-        if (why)
-          *why = "segment " + std::to_string(i - 1) + "-" + std::to_string(i) + " at t=" + fmtd(t) + ": " +
-                 (c.first.empty() ? std::string("joint limits") : contactText(c));
-        return false;
+        d.status = CheckStatus::Invalid;
+        d.message = "segment " + std::to_string(i - 1) + "-" + std::to_string(i) + " at t=" + fmtd(t) + ": " +
+                    (c.first.empty() ? std::string("joint limits") : contactText(c));
+        return d;
       }
     }
   }
-  return true;
+  d.status = CheckStatus::Valid;
+  d.message = "collision-free at " + fmtd(d.resolution, 4) + " m (" + fmtd(d.samples, 4) + " samples)";
+  return d;
+}
+
+DenseCheck Planner::checkTrajectory(const std::vector<std::string>& joint_names, const std::vector<Config>& points,
+                                    double resolution, double timeout)
+{
+  const double t0 = now();
+  DenseCheck d;
+  d.resolution = resolution > 0.0 ? resolution : denseResolution();
+  d.status = CheckStatus::Invalid;
+  if (points.empty())
+  {
+    d.message = "trajectory.points is empty: nothing to check";
+    return d;
+  }
+  if (points.size() > limits::kMaxTrajectoryPoints)
+  {
+    d.message = "trajectory.points: " + std::to_string(points.size()) + " points, at most " +
+                std::to_string(limits::kMaxTrajectoryPoints);
+    return d;
+  }
+  d.message = checkResolution(resolution);
+  if (!d.message.empty())
+    return d;
+  if (joint_names.empty())
+  {
+    d.message = "trajectory.joint_names is empty";
+    return d;
+  }
+  std::vector<Config> path(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i)
+  {
+    const std::string w = "trajectory.points[" + std::to_string(i) + "]";
+    d.message = model_->configFromNames(joint_names, points[i], w, path[i]);
+    if (d.message.empty())
+      d.message = model_->checkConfig(path[i], w);
+    if (!d.message.empty())
+      return d;
+  }
+  return denseCheck(path, d.resolution, t0 + std::min(timeout, limits::kMaxCheckTime));
 }
 
 // ---------------------------------------------------------------------------------------------- IK
@@ -396,18 +485,10 @@ IkResult Planner::solvePositionIk(const Eigen::Vector3d& position, const Config&
 // ------------------------------------------------------------------------------------ joint planning
 std::string Planner::validateCommon(const Config& start, const PlanOptions& o)
 {
-  if (!std::isfinite(o.planning_time) || o.planning_time <= 0.0)
-    return "allowed_planning_time must be finite and > 0 (got " + fmtd(o.planning_time) + ")";
-  if (o.planning_time > 600.0)
-    return "allowed_planning_time must be at most 600 s (got " + fmtd(o.planning_time) + ")";
-  if (!(o.velocity_scaling > 0.0 && o.velocity_scaling <= 1.0))
-    return "max_velocity_scaling_factor must be in (0, 1] (got " + fmtd(o.velocity_scaling) + ")";
-  if (!(o.acceleration_scaling > 0.0 && o.acceleration_scaling <= 1.0))
-    return "max_acceleration_scaling_factor must be in (0, 1] (got " + fmtd(o.acceleration_scaling) + ")";
-  const auto& names = plannerNames();
-  if (std::find(names.begin(), names.end(), o.planner) == names.end())
-    return "unknown planner '" + o.planner + "' (known: RRTConnect, RRT, RRTstar, PRM)";
-  std::string e = model_->checkConfig(start, "start_state");
+  std::string e = checkPlanOptions(o);
+  if (!e.empty())
+    return e;
+  e = model_->checkConfig(start, "start_state");
   if (!e.empty())
     return e;
   Contact c;
@@ -504,13 +585,15 @@ bool Planner::planJoint(const Config& start, const Config& goal, const PlanOptio
         continue;
       cand->front() = start;
       cand->back() = goal;
-      std::string why;
-      if (checkPathDense(*cand, &why))
+      DenseCheck d = denseCheck(*cand, 0.0, deadline + 1.0);  // the re-check may overrun the plan time by 1 s at most
+      if (d.valid())
       {
         result.path = *cand;
         return true;
       }
-      last_why = "planned path failed the dense re-check: " + why;
+      last_why = "planned path failed the dense re-check: " + d.message;
+      if (d.status == CheckStatus::NotChecked)
+        break;
     }
   }
   if (last_why.empty())
@@ -587,8 +670,8 @@ PlanResult Planner::planToPosition(const Config& start, const Eigen::Vector3d& p
   const double t0 = now();
   PlanResult r;
   r.message = validateCommon(start, o);
-  if (r.message.empty() && !position.allFinite())
-    r.message = "goal position is not finite " + fmt(position);
+  if (r.message.empty())
+    r.message = checkPoint(position, "goal_position");
   if (!r.message.empty())
   {
     r.planning_time = now() - t0;
@@ -625,18 +708,9 @@ PlanResult Planner::planCartesianPath(const Config& start, const std::vector<Eig
   const double t0 = now();
   const double deadline = t0 + o.planning_time;
   PlanResult r;
-  PlanOptions o2 = o;
-  o2.planner = "RRTConnect";  // not used: only validated
-  r.message = validateCommon(start, o2);
-  if (r.message.empty() && waypoints.empty())
-    r.message = "waypoints is empty";
-  for (std::size_t i = 0; r.message.empty() && i < waypoints.size(); ++i)
-    if (!waypoints[i].allFinite())
-      r.message = "waypoints[" + std::to_string(i) + "] is not finite " + fmt(waypoints[i]);
-  if (r.message.empty() && !(co.eef_step > 0.0 && std::isfinite(co.eef_step)))
-    r.message = "eef_step must be finite and > 0 (got " + fmtd(co.eef_step) + ")";
-  if (r.message.empty() && !(co.jump_threshold >= 0.0 && std::isfinite(co.jump_threshold)))
-    r.message = "jump_threshold must be finite and >= 0 (got " + fmtd(co.jump_threshold) + ")";
+  r.message = validateCommon(start, o);  // the planner name too: an unknown one is refused, not ignored
+  if (r.message.empty())
+    r.message = checkCartesianRequest(model_->eePosition(start), waypoints, co);
   if (!r.message.empty())
   {
     r.planning_time = now() - t0;
@@ -650,8 +724,9 @@ PlanResult Planner::planCartesianPath(const Config& start, const std::vector<Eig
   for (const auto& w : waypoints)
   {
     double len = (w - prev).norm();
-    int steps = static_cast<int>(std::ceil(len / co.eef_step));
-    for (int k = 1; k <= steps; ++k)
+    // bounded by checkCartesianRequest (<= limits::kMaxCartesianTargets in all)
+    const std::size_t steps = static_cast<std::size_t>(std::ceil(len / co.eef_step));
+    for (std::size_t k = 1; k <= steps; ++k)
       targets.push_back(prev + (w - prev) * (static_cast<double>(k) / steps));
     total += len;
     prev = w;
@@ -728,7 +803,7 @@ PlanResult Planner::planCartesianPath(const Config& start, const std::vector<Eig
     ss << "; stopped: " << stop;
   r.message = ss.str();
   if (!r.success)
-    r.message = "Cartesian path failed at the first step: " + stop;
+    r.message = "Cartesian path failed at the first step: " + (stop.empty() ? std::string("no target reached") : stop);
   r.planning_time = now() - t0;
   return r;
 }

@@ -265,6 +265,47 @@ int RobotModel::jointIndex(const std::string& name) const
   return -1;
 }
 
+std::string RobotModel::configFromNames(const std::vector<std::string>& names, const std::vector<double>& values,
+                                        const std::string& what, Config& q, bool ignore_unknown,
+                                        double clamp_tol) const
+{
+  if (names.size() != values.size())
+    return what + ": " + std::to_string(names.size()) + " joint names but " + std::to_string(values.size()) +
+           " values";
+  q.assign(dof(), std::nan(""));
+  std::vector<char> given(dof(), 0);
+  for (std::size_t i = 0; i < names.size(); ++i)
+  {
+    int j = jointIndex(names[i]);
+    if (j < 0)
+    {
+      if (ignore_unknown)
+        continue;
+      return what + ": unknown joint '" + names[i] + "'";
+    }
+    if (given[j])
+      return what + ": joint " + names[i] + " given twice";
+    given[j] = 1;
+    q[j] = values[i];
+  }
+  std::string missing;
+  for (std::size_t j = 0; j < dof(); ++j)
+    if (!given[j])
+      missing += (missing.empty() ? "" : ", ") + joint_names_[j];
+  if (!missing.empty())
+    return what + ": missing joint(s) " + missing + " (a configuration gives all " + std::to_string(dof()) +
+           " joints)";
+  for (std::size_t j = 0; j < dof(); ++j)
+  {
+    const auto& l = limits_[j];
+    if (std::isfinite(q[j]) && q[j] > l.upper && q[j] <= l.upper + clamp_tol)
+      q[j] = l.upper;
+    if (std::isfinite(q[j]) && q[j] < l.lower && q[j] >= l.lower - clamp_tol)
+      q[j] = l.lower;
+  }
+  return std::string();
+}
+
 void RobotModel::segmentFrames(const Config& q, std::vector<KDL::Frame>& frames) const
 {
   const unsigned n = chain_.getNrOfSegments();

@@ -31,7 +31,72 @@ double fdAcc(const std::vector<Config>& q, const std::vector<double>& T, std::si
   double dt = 0.5 * ((k > 0 ? T[k - 1] : 0.0) + (k < n ? T[k] : 0.0));
   return (w_next - w_prev) / dt;
 }
+
+// Quintic coefficients c3, c4, c5 of the segment p0 + v0 t + a0/2 t^2 + c3 t^3 + c4 t^4 + c5 t^5 (the
+// controller's spline, ros_controllers' quintic_spline_segment.h) matching p, v, a at both ends.
+struct Quintic
+{
+  double p0, v0, a0, c3, c4, c5;
+  Quintic(double p0_, double v0_, double a0_, double p1, double v1, double a1, double T) : p0(p0_), v0(v0_), a0(a0_)
+  {
+    const double T2 = T * T, T3 = T2 * T, T4 = T3 * T, T5 = T4 * T;
+    c3 = (20 * (p1 - p0) - (8 * v1 + 12 * v0) * T - (3 * a0 - a1) * T2) / (2 * T3);
+    c4 = (-30 * (p1 - p0) + (14 * v1 + 16 * v0) * T + (3 * a0 - 2 * a1) * T2) / (2 * T4);
+    c5 = (12 * (p1 - p0) - 6 * (v1 + v0) * T - (a0 - a1) * T2) / (2 * T5);
+  }
+  double pos(double t) const
+  {
+    const double t2 = t * t, t3 = t2 * t;
+    return p0 + v0 * t + 0.5 * a0 * t2 + c3 * t3 + c4 * t2 * t2 + c5 * t3 * t2;
+  }
+};
+
+// largest distance (m or rad) by which the spline of joint j on segment k leaves [lower, upper]
+double segmentExcess(const Trajectory& traj, const JointLimits& l, std::size_t k, std::size_t j)
+{
+  const double T = traj.time[k + 1] - traj.time[k];
+  Quintic s(traj.position[k][j], traj.velocity[k][j], traj.acceleration[k][j], traj.position[k + 1][j],
+            traj.velocity[k + 1][j], traj.acceleration[k + 1][j], T);
+  double e = 0.0;
+  for (int i = 0; i <= 32; ++i)
+  {
+    const double p = s.pos(T * i / 32.0);
+    e = std::max(e, std::max(l.lower - p, p - l.upper));
+  }
+  return e;
+}
+
+// Where a joint's spline leaves its position range between two points (a joint resting at a limit
+// while others move: its central-difference velocity at the corner is not 0), set that joint's
+// velocity and acceleration at both points to 0: the spline is then the monotone 10-15-6 blend between
+// two positions inside the range. Repeated until no spline leaves it (each pass only zeroes more).
+void keepSplinesInRange(Trajectory& traj, const std::vector<JointLimits>& limits)
+{
+  for (int pass = 0; pass < 64; ++pass)
+  {
+    bool changed = false;
+    for (std::size_t k = 0; k + 1 < traj.size(); ++k)
+      for (std::size_t j = 0; j < limits.size(); ++j)
+        if (segmentExcess(traj, limits[j], k, j) > 0.0)
+        {
+          for (std::size_t m : { k, k + 1 })
+            traj.velocity[m][j] = traj.acceleration[m][j] = 0.0;
+          changed = true;
+        }
+    if (!changed)
+      break;
+  }
+}
 }  // namespace
+
+double splinePositionExcess(const Trajectory& traj, const std::vector<JointLimits>& limits)
+{
+  double e = 0.0;
+  for (std::size_t k = 0; k + 1 < traj.size(); ++k)
+    for (std::size_t j = 0; j < limits.size(); ++j)
+      e = std::max(e, segmentExcess(traj, limits[j], k, j));
+  return e;
+}
 
 /// Largest ratios to the (scaled) limits of the velocity and the acceleration of the quintic splines
 /// that join the points (what the trajectory controller commands between them), sampled.
@@ -68,13 +133,15 @@ Trajectory timeParameterize(const std::vector<Config>& path, const std::vector<J
 {
   checkOptions(limits, options);
   // The profile below bounds the points' finite differences; the controller's quintic splines between
-  // the points overshoot that near the profile's corners (up to ~30 % in acceleration). Tighten the
-  // limits by the overshoot and parameterise again until the splines themselves are within them.
+  // the points overshoot that near the profile's corners (up to ~30 % in acceleration), and may leave
+  // the position range where a joint rests at a limit. Keep the splines in range, tighten the limits by
+  // the overshoot and parameterise again until the splines themselves are within them.
   TimingOptions o = options;
   Trajectory traj;
   for (int iter = 0; iter < 8; ++iter)
   {
     traj = timeParameterizePoints(path, limits, o);
+    keepSplinesInRange(traj, limits);
     double vr = 0.0, ar = 0.0;
     splineRatios(traj, limits, options, &vr, &ar);
     if (vr <= 1.0 + 1e-6 && ar <= 1.0 + 1e-6)

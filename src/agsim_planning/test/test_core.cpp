@@ -1,10 +1,14 @@
 // Unit tests of the ROS-free core (no master): FK against the facts sheet, collision checking of the
 // tank wall and the thesis start, limits, IK, planning, Cartesian path and time parameterisation.
 #include "agsim_planning/planner.h"
+#include "agsim_planning/request_limits.h"
 
 #include <gtest/gtest.h>
 #include <ompl/util/RandomNumbers.h>
 
+#include <Eigen/Dense>
+
+#include <chrono>
 #include <cmath>
 #include <memory>
 #include <random>
@@ -291,6 +295,275 @@ TEST(TimeParameterization, LimitsScalingAndStrictTimes)
   EXPECT_LT(straight.duration(), 1.1 * points.duration());
   o.velocity_scaling = 0.0;
   EXPECT_THROW(agsim_planning::timeParameterize(path, lim, o), std::invalid_argument);
+}
+
+// ------------------------------------------------------------------- request bounds (issue 13 rows 3-11)
+namespace
+{
+bool has(const std::string& text, const std::string& part)
+{
+  return text.find(part) != std::string::npos;
+}
+
+// independent truth for the controller's spline: solve the 6x6 boundary-value system of a quintic
+double quinticAt(double p0, double v0, double a0, double p1, double v1, double a1, double T, double t)
+{
+  Eigen::Matrix<double, 6, 6> M;
+  M << 1, 0, 0, 0, 0, 0,  //
+      0, 1, 0, 0, 0, 0,   //
+      0, 0, 2, 0, 0, 0,   //
+      1, T, T * T, std::pow(T, 3), std::pow(T, 4), std::pow(T, 5),  //
+      0, 1, 2 * T, 3 * T * T, 4 * std::pow(T, 3), 5 * std::pow(T, 4),  //
+      0, 0, 2, 6 * T, 12 * T * T, 20 * std::pow(T, 3);
+  Eigen::Matrix<double, 6, 1> b;
+  b << p0, v0, a0, p1, v1, a1;
+  Eigen::Matrix<double, 6, 1> c = M.fullPivLu().solve(b);
+  double p = 0.0;
+  for (int i = 5; i >= 0; --i)
+    p = p * t + c[i];
+  return p;
+}
+
+// the lowest / highest position each joint's splines reach (sampled 64 times per segment)
+void splineRange(const agsim_planning::Trajectory& t, std::size_t j, double* lo, double* hi)
+{
+  *lo = std::numeric_limits<double>::infinity();
+  *hi = -*lo;
+  for (std::size_t k = 0; k + 1 < t.size(); ++k)
+  {
+    const double T = t.time[k + 1] - t.time[k];
+    for (int i = 0; i <= 64; ++i)
+    {
+      double p = quinticAt(t.position[k][j], t.velocity[k][j], t.acceleration[k][j], t.position[k + 1][j],
+                           t.velocity[k + 1][j], t.acceleration[k + 1][j], T, T * i / 64.0);
+      *lo = std::min(*lo, p);
+      *hi = std::max(*hi, p);
+    }
+  }
+}
+
+double wallNow()
+{
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+}  // namespace
+
+// row 3: a Cartesian square from the thesis start (x gantry at its 0.25 m limit on the first leg):
+// every spline the controller draws stays within the position limits
+TEST_F(Fixture, CartesianSquareSplinesStayInPositionLimits)
+{
+  const Eigen::Vector3d p0 = model->eePosition(kStart);
+  const double a = 0.3;
+  std::vector<Eigen::Vector3d> wps = { p0 + Eigen::Vector3d(0, a, 0), p0 + Eigen::Vector3d(a, a, 0),
+                                       p0 + Eigen::Vector3d(a, 0, 0), p0 };
+  PlanOptions o;
+  o.planning_time = 10.0;
+  auto r = planner->planCartesianPath(kStart, wps, {}, o);
+  ASSERT_TRUE(r.success) << r.message;
+  EXPECT_GE(r.fraction, 0.99) << r.message;
+  // the case is hard: with the points' central-difference velocities and finite-difference
+  // accelerations everywhere (the parameterisation before the fix) the x gantry's spline dips below 0.25
+  agsim_planning::Trajectory fd = agsim_planning::timeParameterizePoints(r.path, model->limits(), {});
+  double fd_lo, fd_hi;
+  splineRange(fd, 0, &fd_lo, &fd_hi);
+  EXPECT_LT(fd_lo, model->limits()[0].lower - 1e-5);
+  for (std::size_t j = 0; j < model->dof(); ++j)
+  {
+    double lo, hi;
+    splineRange(r.trajectory, j, &lo, &hi);
+    EXPECT_GE(lo, model->limits()[j].lower - 1e-9) << model->jointNames()[j];
+    EXPECT_LE(hi, model->limits()[j].upper + 1e-9) << model->jointNames()[j];
+  }
+  EXPECT_LE(agsim_planning::splinePositionExcess(r.trajectory, model->limits()), 0.0);
+  double vr, ar;
+  agsim_planning::splineRatios(r.trajectory, model->limits(), {}, &vr, &ar);
+  EXPECT_LE(vr, 1.0 + 1e-5);
+  EXPECT_LE(ar, 1.0 + 1e-5);
+}
+
+// row 3 on a population: random 2-joint polylines that rest on and leave a limit
+TEST(TimeParameterization, SplinesInRangePopulation)
+{
+  std::vector<agsim_planning::JointLimits> lim(2);
+  for (auto& l : lim)
+  {
+    l.name = "j";
+    l.lower = 0.0;
+    l.upper = 1.0;
+    l.max_velocity = 1.0;
+    l.max_acceleration = 1.0;
+  }
+  std::mt19937 rng(42);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int trial = 0; trial < 40; ++trial)
+  {
+    std::vector<Config> path = { { 0.0, u(rng) } };
+    for (int k = 0; k < 5; ++k)  // alternate: one joint moves while the other rests (often on a limit)
+    {
+      Config q = path.back();
+      q[k % 2] = u(rng) < 0.4 ? (u(rng) < 0.5 ? 0.0 : 1.0) : u(rng);
+      path.push_back(q);
+    }
+    auto t = agsim_planning::timeParameterize(path, lim, {});
+    for (std::size_t j = 0; j < 2; ++j)
+    {
+      double lo, hi;
+      splineRange(t, j, &lo, &hi);
+      EXPECT_GE(lo, -1e-9) << "trial " << trial;
+      EXPECT_LE(hi, 1.0 + 1e-9) << "trial " << trial;
+    }
+  }
+}
+
+// rows 4, 5, 8: resolution and obstacle sizes bounded below; the dense check bounded in samples and time;
+// a check that cannot run says so; an empty trajectory is refused
+TEST_F(Fixture, DenseCheckBoundsNeverValidUnchecked)
+{
+  namespace lim = agsim_planning::limits;
+  using agsim_planning::CheckStatus;
+  Config goal = kStart;
+  goal[0] = 1.993;
+  const std::vector<Config> traj = { kStart, goal };
+  for (double res : { 1e-9, 1e-10, 1e-300, -1.0, std::nan("") })
+  {
+    auto d = planner->checkTrajectory(kJoints, traj, res, 30.0);
+    EXPECT_FALSE(d.valid()) << res;
+    EXPECT_TRUE(has(d.message, "resolution") && has(d.message, "0.0001")) << d.message;
+  }
+  // a sphere on the wrist's straight path: found at the default resolution and at the finest accepted
+  WorldObstacle ball;
+  ball.name = "ball";
+  ball.type = ShapeType::Sphere;
+  ball.dims = Eigen::Vector3d(0.05, 0, 0);
+  ball.position = 0.5 * (model->eePosition(kStart) + model->eePosition(goal));
+  checker->setObstacles({ ball });
+  for (double res : { 0.0, lim::kMinResolution })
+  {
+    auto d = planner->checkTrajectory(kJoints, traj, res, 30.0);
+    EXPECT_EQ(d.status, CheckStatus::Invalid) << d.message;
+    EXPECT_TRUE(has(d.message, "ball")) << d.message;
+  }
+  checker->clearObstacles();
+  // too many samples: refused before checking, never valid
+  std::vector<Config> swing;
+  for (int k = 0; k < 40; ++k)
+  {
+    Config q = kStart;
+    q[2] = k % 2 ? -3.0 : 3.0;
+    swing.push_back(q);
+  }
+  auto d = planner->checkTrajectory(kJoints, swing, lim::kMinResolution, 30.0);
+  EXPECT_EQ(d.status, CheckStatus::NotChecked) << d.message;
+  EXPECT_GT(d.samples, lim::kMaxDenseSamples);
+  EXPECT_TRUE(has(d.message, "not checked") && has(d.message, "2e+06")) << d.message;
+  // out of time: says so
+  auto late = planner->denseCheck(traj, lim::kMinResolution, wallNow() - 1.0);
+  EXPECT_EQ(late.status, CheckStatus::NotChecked) << late.message;
+  EXPECT_TRUE(has(late.message, "time limit")) << late.message;
+  // sample counts in double: no overflow, and a segment that cannot be sampled is not valid
+  EXPECT_DOUBLE_EQ(agsim_planning::sampleCount(1.0, 1e-300), 1e300);
+  EXPECT_TRUE(std::isinf(agsim_planning::sampleCount(1.0, 0.0)));
+  EXPECT_FALSE(planner->motionValid(kStart, goal, 1e-12));
+  EXPECT_TRUE(planner->motionValid(kStart, goal, 0.01));
+  // empty trajectory (row 8)
+  auto e = planner->checkTrajectory(kJoints, {}, 0.0, 30.0);
+  EXPECT_FALSE(e.valid());
+  EXPECT_TRUE(has(e.message, "empty")) << e.message;
+  EXPECT_FALSE(planner->checkPathDense({}));
+  // too many points
+  auto many = planner->checkTrajectory(kJoints, std::vector<Config>(lim::kMaxTrajectoryPoints + 1, kStart), 0.0, 30.0);
+  EXPECT_TRUE(has(many.message, "at most 100000")) << many.message;
+  // a valid trajectory is valid
+  auto ok = planner->checkTrajectory(kJoints, { kStart, kStart }, 0.0, 30.0);
+  EXPECT_TRUE(ok.valid()) << ok.message;
+}
+
+// row 4: obstacle sizes bounded below (and above, count, pose); the default dense resolution stays >= 0.5 mm
+TEST_F(Fixture, ObstacleBounds)
+{
+  namespace lim = agsim_planning::limits;
+  WorldObstacle o;
+  o.name = "tiny";
+  o.type = ShapeType::Sphere;
+  o.position = Eigen::Vector3d(1.0, -2.0, 1.0);
+  for (double r : { 1e-7, 1e-10, 4e-4 })
+  {
+    o.dims = Eigen::Vector3d(r, 0, 0);
+    try
+    {
+      checker->setObstacles({ o });
+      ADD_FAILURE() << "radius " << r << " accepted";
+    }
+    catch (const std::invalid_argument& e)
+    {
+      EXPECT_TRUE(has(e.what(), "obstacles[0].dimensions") && has(e.what(), "0.001")) << e.what();
+    }
+  }
+  o.dims = Eigen::Vector3d(0.5 * lim::kMinObstacleSize, 0, 0);
+  checker->setObstacles({ o });
+  EXPECT_GE(planner->denseResolution(), 0.5 * lim::kMinObstacleSize - 1e-15);
+  o.type = ShapeType::Box;
+  o.dims = Eigen::Vector3d(0.1, 1e-6, 0.1);
+  EXPECT_THROW(checker->setObstacles({ o }), std::invalid_argument);
+  o.dims = Eigen::Vector3d(0.1, 0.1, 0.1);
+  o.position = Eigen::Vector3d(1e6, 0, 0);
+  EXPECT_THROW(checker->setObstacles({ o }), std::invalid_argument);
+  std::vector<WorldObstacle> lots(lim::kMaxObstacles + 1, WorldObstacle());
+  EXPECT_TRUE(has(agsim_planning::checkObstacles(lots), "at most 256"));
+  checker->clearObstacles();
+}
+
+// rows 6, 7: eef_step bounded below and the target count bounded; an unknown planner refused
+TEST_F(Fixture, CartesianRequestBounds)
+{
+  std::vector<Eigen::Vector3d> wps = { model->eePosition(kStart) + Eigen::Vector3d(0.3, 0, 0) };
+  PlanOptions o;
+  o.planning_time = 2.0;
+  agsim_planning::CartesianOptions co;
+  for (double step : { 1e-9, 1e-12, 0.0, -0.01, 20.0 })
+  {
+    co.eef_step = step;
+    agsim_planning::PlanResult r;
+    EXPECT_NO_THROW(r = planner->planCartesianPath(kStart, wps, co, o));
+    EXPECT_FALSE(r.success);
+    EXPECT_TRUE(has(r.message, "eef_step") && has(r.message, "0.0001")) << r.message;
+    EXPECT_LT(r.planning_time, 1.0);
+  }
+  co.eef_step = agsim_planning::limits::kMinEefStep;
+  auto far = planner->planCartesianPath(kStart, { Eigen::Vector3d(500, 0, 0) }, co, o);
+  EXPECT_TRUE(has(far.message, "targets") && has(far.message, "at most 100000")) << far.message;
+  co.eef_step = 0.01;
+  o.planner = "KPIECE";
+  auto r = planner->planCartesianPath(kStart, wps, co, o);
+  EXPECT_FALSE(r.success);
+  EXPECT_TRUE(has(r.message, "unknown planner 'KPIECE'") && has(r.message, "RRTConnect, RRT, RRTstar, PRM"))
+      << r.message;
+  o.planner = "RRTConnect";
+  EXPECT_FALSE(planner->planCartesianPath(kStart, std::vector<Eigen::Vector3d>(10001, wps[0]), co, o).success);
+  auto big = planner->planToPosition(kStart, Eigen::Vector3d(1e9, 0, 0), o);
+  EXPECT_TRUE(has(big.message, "goal_position")) << big.message;
+}
+
+// row 11: a partial joint goal names the missing joints
+TEST_F(Fixture, PartialJointGoalNamesMissingJoints)
+{
+  Config q;
+  std::vector<std::string> names(kJoints.begin(), kJoints.end() - 2);
+  std::vector<double> vals(kStart.begin(), kStart.end() - 2);
+  std::string e = model->configFromNames(names, vals, "goal", q);
+  EXPECT_EQ(e, "goal: missing joint(s) joint_b, joint_t (a configuration gives all 9 joints)");
+  names.push_back("nope");
+  vals.push_back(0.0);
+  EXPECT_TRUE(has(model->configFromNames(names, vals, "goal", q), "unknown joint 'nope'"));
+  EXPECT_TRUE(model->configFromNames(names, vals, "start_state", q, true).find("missing joint(s) joint_b") !=
+              std::string::npos);
+  EXPECT_TRUE(model->configFromNames(kJoints, kStart, "goal", q).empty());
+  EXPECT_EQ(q, kStart);
+  auto bad = kStart;
+  bad[0] = 0.25 - 5e-5;
+  EXPECT_TRUE(model->configFromNames(kJoints, bad, "start_state", q, false, 1e-4).empty());
+  EXPECT_EQ(q[0], 0.25);  // a measured value a hair outside is clamped
+  EXPECT_TRUE(has(model->configFromNames({ "joint_s" }, {}, "goal", q), "1 joint names but 0 values"));
 }
 
 int main(int argc, char** argv)

@@ -57,6 +57,24 @@ struct PlanResult
   std::vector<Eigen::Vector3d> ee_path;  // end-effector positions along the trajectory
 };
 
+/// Outcome of a dense check: a check that could not run (sample bound, time bound) says so and is
+/// never reported as collision-free.
+enum class CheckStatus
+{
+  Valid,
+  Invalid,
+  NotChecked
+};
+
+struct DenseCheck
+{
+  CheckStatus status = CheckStatus::NotChecked;
+  std::string message;     // the reason (invalid: where; not checked: which bound)
+  double resolution = 0.0;  // m, the resolution used
+  double samples = 0.0;     // robot states the check needs (counted in double: no overflow)
+  bool valid() const { return status == CheckStatus::Valid; }
+};
+
 struct IkResult
 {
   bool success = false;
@@ -81,8 +99,15 @@ public:
   IkResult solvePositionIk(const Eigen::Vector3d& position, const Config& seed, double timeout, std::mt19937& rng);
 
   /// Dense re-check of a polyline: every segment sampled so that no point of the robot moves more than
-  /// denseResolution() between samples. On failure writes the reason.
+  /// denseResolution() between samples. On failure (or when the check cannot run) writes the reason.
   bool checkPathDense(const std::vector<Config>& path, std::string* why = nullptr, double resolution = 0.0);
+  /// The same with its bounds reported: at most limits::kMaxDenseSamples states (counted before any
+  /// check) and until the steady-clock deadline (s, as now()); an empty path is refused.
+  DenseCheck denseCheck(const std::vector<Config>& path, double resolution, double deadline);
+  /// check_trajectory: joint names + positions per point (any joint order) -> dense check, every bound
+  /// checked first (point count, resolution, joints, limits), at most timeout seconds of wall time.
+  DenseCheck checkTrajectory(const std::vector<std::string>& joint_names, const std::vector<Config>& points,
+                             double resolution, double timeout);
   /// Half the smallest obstacle extent (tank wall thickness, extra obstacles), at most plan resolution / 2.
   double denseResolution() const;
   /// Cartesian resolution (m) of the motion checks while planning.

@@ -84,6 +84,12 @@ public:
   KDL::Frame eeFrame(const Config& q) const;
   Eigen::Vector3d eePosition(const Config& q) const;
 
+  /// Map (names, values) onto the robot's joint order. Empty if every joint is given (else "what: missing
+  /// joint(s) a, b"); unknown names are refused unless ignore_unknown; values at most clamp_tol outside a
+  /// limit are clamped onto it (measured states). Finiteness and limits are left to checkConfig.
+  std::string configFromNames(const std::vector<std::string>& names, const std::vector<double>& values,
+                              const std::string& what, Config& q, bool ignore_unknown = false,
+                              double clamp_tol = 0.0) const;
   /// Empty if q has dof() finite entries within limits (tol), else a message naming the joint.
   std::string checkConfig(const Config& q, const std::string& what, double tol = 1e-9) const;
   /// Upper bound (m) on the distance any point of the robot's geometry travels along the joint-space

@@ -42,6 +42,10 @@ Trajectory timeParameterizePoints(const std::vector<Config>& path, const std::ve
 void splineRatios(const Trajectory& traj, const std::vector<JointLimits>& limits, const TimingOptions& options,
                   double* velocity_ratio, double* acceleration_ratio);
 
+/// Largest distance (m or rad) by which a quintic spline between the points leaves a joint's position
+/// range [lower, upper] (sampled); timeParameterize keeps it 0.
+double splinePositionExcess(const Trajectory& traj, const std::vector<JointLimits>& limits);
+
 /// Largest ratio of |segment velocity| to its limit and of |finite-difference acceleration| to its
 /// limit over the trajectory (<= 1 means within the scaled limits).
 void limitRatios(const Trajectory& traj, const std::vector<JointLimits>& limits, const TimingOptions& options,
