@@ -3,6 +3,10 @@
 Everything becomes a :class:`Plan` with the joints in the robot's order. Input that cannot be read
 raises :class:`PlanError` naming the file, line and field at fault. Values that parse but are not
 finite (NaN, inf) are kept: the validator reports them as a failed check, not as unreadable input.
+
+Bounds on the input (each refused as unreadable input, exit code 2): a file of at most
+``MAX_INPUT_BYTES`` (read in full only below it), YAML nested at most ``MAX_YAML_DEPTH`` levels (a
+JointTrajectory needs 5). YAML is parsed with libyaml (``yaml.CSafeLoader``) where available.
 """
 import csv
 import io
@@ -13,6 +17,10 @@ from typing import List, Optional
 
 import numpy as np
 import yaml
+
+MAX_INPUT_BYTES = 16 * 1024 * 1024  # rostopic echo of a 9-joint plan with velocities, accelerations: ~24k points
+MAX_YAML_DEPTH = 32
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 
 class PlanError(ValueError):
@@ -193,29 +201,36 @@ def _check_header(h, source, get_line):
                                 get_line(f"header.stamp.{k}") or sline, f"header.stamp.{k}")
 
 
-def _node_to_py(node, path, lines, line=None):
+def _node_to_py(node, path, lines, line=None, depth=0, constructor=None):
     """PyYAML node tree -> Python values, recording the line of every path ('points[3].positions'):
-    the line of its key in a mapping, of its item in a sequence."""
+    the line of its key in a mapping, of its item in a sequence. Deeper than MAX_YAML_DEPTH: PlanError."""
     lines[path] = line or node.start_mark.line + 1
+    if depth > MAX_YAML_DEPTH:
+        raise PlanError(f"nested more than {MAX_YAML_DEPTH} levels deep (a JointTrajectory needs 5)", None,
+                        lines[path], (path if len(path) <= 60 else path[:60] + "...") or None)
+    constructor = constructor or yaml.constructor.SafeConstructor()
     if isinstance(node, yaml.MappingNode):
         out = {}
         for kn, vn in node.value:
             key = kn.value if isinstance(kn, yaml.ScalarNode) else str(kn.value)
-            out[key] = _node_to_py(vn, f"{path}.{key}" if path else key, lines, kn.start_mark.line + 1)
+            out[key] = _node_to_py(vn, f"{path}.{key}" if path else key, lines, kn.start_mark.line + 1, depth + 1,
+                                   constructor)
         return out
     if isinstance(node, yaml.SequenceNode):
-        return [_node_to_py(v, f"{path}[{i}]", lines) for i, v in enumerate(node.value)]
-    return yaml.constructor.SafeConstructor().construct_object(node, deep=True)
+        return [_node_to_py(v, f"{path}[{i}]", lines, None, depth + 1, constructor) for i, v in enumerate(node.value)]
+    return constructor.construct_object(node, deep=True)
 
 
 def parse_yaml_text(text, expected, source="<yaml>"):
     """A JointTrajectory as ``rostopic echo`` prints it; several messages separated by '---' read the first."""
     try:
-        docs = list(yaml.compose_all(text, Loader=yaml.SafeLoader))
+        docs = list(yaml.compose_all(text, Loader=_LOADER))
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
         raise PlanError(f"malformed YAML: {getattr(e, 'problem', None) or e}", source,
                         mark.line + 1 if mark else None) from None
+    except RecursionError:
+        raise PlanError(f"malformed YAML: nested too deep to read (at most {MAX_YAML_DEPTH} levels)", source) from None
     docs = [d for d in docs if d is not None
             and not (isinstance(d, yaml.ScalarNode) and d.tag.endswith(":null") and d.value in ("", "~", "null"))]
     if not docs:
@@ -223,6 +238,8 @@ def parse_yaml_text(text, expected, source="<yaml>"):
     lines = {}
     try:
         data = _node_to_py(docs[0], "", lines)
+    except PlanError as e:
+        raise PlanError(e.detail, source, e.line, e.field) from None
     except (yaml.YAMLError, ValueError) as e:
         raise PlanError(f"unreadable value: {e}", source) from None
     notes = []
@@ -422,8 +439,9 @@ def parse_bag(spec, expected):
     raise PlanError(f"no messages on {topic!r}", path, field="topic")
 
 
-def load_plan(spec, expected):
-    """Read a plan file by its extension: .yaml/.yml/.txt (rostopic echo), .csv, .bag[:topic]."""
+def load_plan(spec, expected, max_bytes=None):
+    """Read a plan file by its extension: .yaml/.yml/.txt (rostopic echo), .csv, .bag[:topic].
+    YAML and CSV files over max_bytes (default MAX_INPUT_BYTES) are refused before reading."""
     spec = str(spec)
     base = spec.rsplit(":", 1)[0] if ".bag:" in spec else spec
     ext = os.path.splitext(base)[1].lower()
@@ -431,9 +449,14 @@ def load_plan(spec, expected):
         return parse_bag(spec, expected)
     if not os.path.isfile(spec):
         raise PlanError("file not found", spec)
+    limit = MAX_INPUT_BYTES if max_bytes is None else int(max_bytes)
     try:
+        size = os.path.getsize(spec)
+        if size > limit:
+            raise PlanError(f"the file is {size / 2 ** 20:.1f} MiB, over the input limit of {limit / 2 ** 20:.1f} MiB",
+                            spec, field="size")
         with open(spec, encoding="utf-8") as f:
-            text = f.read()
+            text = f.read(limit + 1)
     except (OSError, UnicodeDecodeError) as e:
         raise PlanError(f"unreadable file: {e}", spec) from None
     if ext == ".csv":
