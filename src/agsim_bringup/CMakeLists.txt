@@ -12,6 +12,8 @@ install(DIRECTORY rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
-  catkin_install_python(PROGRAMS test/test_demo_quick.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+  catkin_install_python(PROGRAMS test/test_demo_interrupt.py test/test_demo_quick.py
+    DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+  add_rostest(test/demo_interrupt.test)
   add_rostest(test/demo_quick.test)
 endif()

@@ -656,7 +656,14 @@ def main(argv=None):
         print(f"[demo] error: {e}", file=sys.stderr)
         return 2
 
+    stopping = []
+
     def on_signal(signum, _frame):
+        # the first signal interrupts; later ones (a double Ctrl-C) must not cut the clean-up short
+        if stopping:
+            print(f"[demo] signal {signum}: already stopping, cleaning up", file=sys.stderr, flush=True)
+            return
+        stopping.append(signum)
         raise KeyboardInterrupt(f"signal {signum}")
 
     for sig in (signal.SIGTERM, signal.SIGINT, signal.SIGHUP):   # also when started with SIGINT ignored (&)
@@ -666,9 +673,7 @@ def main(argv=None):
         return demo.run()
     except KeyboardInterrupt as e:
         print(f"[demo] interrupted ({e or 'Ctrl-C'}); stopping every process", file=sys.stderr, flush=True)
-        for sig in (signal.SIGTERM, signal.SIGINT, signal.SIGHUP):
-            signal.signal(sig, signal.SIG_IGN)   # let the clean-up finish
-        demo.group.close()
+        demo.group.close()   # later signals only print (on_signal): the clean-up finishes
         try:
             if demo.selected:
                 paths = build_report(demo, demo.selected, time.time() - demo.t0, fatal=f"interrupted ({e})")
