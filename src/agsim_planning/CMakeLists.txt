@@ -90,6 +90,8 @@ if(CATKIN_ENABLE_TESTING)
   target_compile_definitions(${PROJECT_NAME}_test_core PRIVATE
     AGSIM_DESCRIPTION_DIR="${agsim_description_SOURCE_PREFIX}")
   target_link_libraries(${PROJECT_NAME}_test_core ${orocos_kdl_LIBRARIES} ${PROJECT_NAME}_core)
-  catkin_install_python(PROGRAMS test/test_planning_node.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+  catkin_install_python(PROGRAMS test/test_planning_faults.py test/test_planning_node.py
+    DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+  add_rostest(test/faults.test)
   add_rostest(test/planning.test)
 endif()
