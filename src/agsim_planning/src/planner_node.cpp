@@ -4,6 +4,7 @@
 //   ~check_trajectory.  Publishes ~ee_path (visualization_msgs/Marker, LINE_STRIP, frame world).
 // It plans only: trajectories are executed by agsim_sim.executor (`rosrun agsim_planning plan_and_go`).
 #include "agsim_planning/planner.h"
+#include "agsim_planning/request_limits.h"
 
 #include <agsim_msgs/CheckTrajectory.h>
 #include <agsim_msgs/PlanCartesianPath.h>
@@ -120,35 +121,9 @@ private:
       }
       s = last_js_;
     }
-    if (s.position.size() != s.name.size())
-    {
-      error = "start_state: " + std::to_string(s.name.size()) + " names but " + std::to_string(s.position.size()) +
-              " positions";
-      return false;
-    }
-    q.assign(model_->dof(), std::nan(""));
-    for (std::size_t i = 0; i < s.name.size(); ++i)
-    {
-      int j = model_->jointIndex(s.name[i]);
-      if (j >= 0)
-        q[j] = s.position[i];
-    }
-    for (std::size_t j = 0; j < q.size(); ++j)
-      if (std::isnan(q[j]) && std::find(s.name.begin(), s.name.end(), model_->jointNames()[j]) == s.name.end())
-      {
-        error = "start_state: joint " + model_->jointNames()[j] + " missing";
-        return false;
-      }
-    // a measured state a hair outside a limit (simulation noise) is clamped
-    for (std::size_t j = 0; j < q.size(); ++j)
-    {
-      const auto& l = model_->limits()[j];
-      if (std::isfinite(q[j]) && q[j] > l.upper && q[j] < l.upper + 1e-4)
-        q[j] = l.upper;
-      if (std::isfinite(q[j]) && q[j] < l.lower && q[j] > l.lower - 1e-4)
-        q[j] = l.lower;
-    }
-    return true;
+    // other joints in /joint_states are ignored; a measured value a hair outside a limit is clamped
+    error = model_->configFromNames(s.name, s.position, "start_state", q, true, 1e-4);
+    return error.empty();
   }
 
   trajectory_msgs::JointTrajectory toMsg(const ap::Trajectory& t)
@@ -218,21 +193,12 @@ private:
     std::string err;
     if (!commonOptions(req, o, start, err))
       return fail(res, err);
-    ap::Config goal;
-    if (req.goal_joint_names.empty())
-      goal = req.goal_positions;
-    else
+    ap::Config goal = req.goal_positions;
+    if (!req.goal_joint_names.empty())
     {
-      if (req.goal_joint_names.size() != req.goal_positions.size())
-        return fail(res, "goal_joint_names and goal_positions differ in length");
-      goal.assign(model_->dof(), std::nan(""));
-      for (std::size_t i = 0; i < req.goal_joint_names.size(); ++i)
-      {
-        int j = model_->jointIndex(req.goal_joint_names[i]);
-        if (j < 0)
-          return fail(res, "goal_joint_names: unknown joint '" + req.goal_joint_names[i] + "'");
-        goal[j] = req.goal_positions[i];
-      }
+      err = model_->configFromNames(req.goal_joint_names, req.goal_positions, "goal", goal);
+      if (!err.empty())
+        return fail(res, err);
     }
     fill(planner_->planToJointGoal(start, goal, o), res);
     return true;
@@ -353,33 +319,20 @@ private:
   bool checkTrajectory(am::CheckTrajectory::Request& req, am::CheckTrajectory::Response& res)
   {
     std::lock_guard<std::mutex> lock(plan_mutex_);
-    res.resolution = req.resolution > 0.0 ? req.resolution : planner_->denseResolution();
-    std::vector<ap::Config> path;
-    for (std::size_t i = 0; i < req.trajectory.points.size(); ++i)
-    {
-      sensor_msgs::JointState js;
-      js.name = req.trajectory.joint_names;
-      js.position = req.trajectory.points[i].positions;
-      ap::Config q;
-      std::string err;
-      if (js.name.empty() || !startState(js, q, err))
-      {
-        res.valid = false;
-        res.message = "trajectory.points[" + std::to_string(i) + "]: " + (js.name.empty() ? "no joint_names" : err);
-        return true;
-      }
-      std::string e = model_->checkConfig(q, "trajectory.points[" + std::to_string(i) + "]");
-      if (!e.empty())
-      {
-        res.valid = false;
-        res.message = e;
-        return true;
-      }
-      path.push_back(q);
-    }
-    std::string why;
-    res.valid = planner_->checkPathDense(path, &why, res.resolution);
-    res.message = res.valid ? "collision-free at " + std::to_string(res.resolution) + " m" : why;
+    std::vector<ap::Config> points;
+    if (req.trajectory.points.size() <= ap::limits::kMaxTrajectoryPoints)  // the core refuses more
+      for (const auto& p : req.trajectory.points)
+        points.push_back(p.positions);
+    else
+      points.resize(req.trajectory.points.size());
+    // every bound checked by the core first; a check that cannot run is reported, never "valid"
+    ap::DenseCheck d =
+        planner_->checkTrajectory(req.trajectory.joint_names, points, req.resolution, ap::limits::kMaxCheckTime);
+    res.valid = d.valid();
+    res.message = d.message;
+    res.resolution = d.resolution;
+    if (!res.valid)
+      ROS_WARN("check_trajectory: %s", d.message.c_str());
     return true;
   }
 
