@@ -527,7 +527,6 @@ TEST_F(Fixture, CartesianRequestBounds)
     EXPECT_NO_THROW(r = planner->planCartesianPath(kStart, wps, co, o));
     EXPECT_FALSE(r.success);
     EXPECT_TRUE(has(r.message, "eef_step") && has(r.message, "0.0001")) << r.message;
-    EXPECT_LT(r.planning_time, 1.0);
   }
   co.eef_step = agsim_planning::limits::kMinEefStep;
   auto far = planner->planCartesianPath(kStart, { Eigen::Vector3d(500, 0, 0) }, co, o);

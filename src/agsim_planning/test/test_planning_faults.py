@@ -10,6 +10,7 @@ import threading
 import time
 import unittest
 
+import numpy as np
 import rospy
 import rostest
 from geometry_msgs.msg import Point, Pose, Quaternion
@@ -27,6 +28,23 @@ START = [0.25, -0.25, 3.1415, 0.9494, 0.0, 2.3, 0.0, -1.5, 0.0]
 GOAL = [1.993] + START[1:]
 P0 = (0.9868, -2.1101, 1.5580)  # end effector at START (arm_gantry_facts.md)
 MEMORY_BOUND = 1 << 30  # bytes: agsim_planning/request_limits.h kMemoryBoundBytes
+X_LOWER = 0.25  # xgantry_baselink's lower position limit
+
+
+def spline_min(traj, j, samples=64):
+    """Lowest position of joint j on the quintic splines between the points (solved from the six
+    boundary conditions, as ros_controllers' quintic_spline_segment.h draws them)."""
+    lo = np.inf
+    for a, b in zip(traj.points, traj.points[1:]):
+        T = (b.time_from_start - a.time_from_start).to_sec()
+        M = np.array([[1, 0, 0, 0, 0, 0], [0, 1, 0, 0, 0, 0], [0, 0, 2, 0, 0, 0],
+                      [1, T, T ** 2, T ** 3, T ** 4, T ** 5], [0, 1, 2 * T, 3 * T ** 2, 4 * T ** 3, 5 * T ** 4],
+                      [0, 0, 2, 6 * T, 12 * T ** 2, 20 * T ** 3]])
+        c = np.linalg.solve(M, [a.positions[j], a.velocities[j], a.accelerations[j], b.positions[j],
+                                b.velocities[j], b.accelerations[j]])
+        t = np.linspace(0.0, T, samples + 1)
+        lo = min(lo, float(np.polyval(c[::-1], t).min()))
+    return lo
 
 
 def start_state(q=START):
@@ -92,6 +110,17 @@ class PlanningFaultsTest(unittest.TestCase):
         r = self.plan_joint(start_state=start_state(), goal_positions=GOAL, planner="RRTConnect", seed=3,
                             allowed_planning_time=5.0)
         self.assertTrue(r.success, r.message)
+
+    # row 3: the Cartesian square from the thesis start; the x gantry rests on its 0.25 m limit on the
+    # first leg: no spline the controller draws may dip below it
+    def test_cartesian_square_splines_within_position_limits(self):
+        a = 0.3
+        wps = [Point(P0[0], P0[1] + a, P0[2]), Point(P0[0] + a, P0[1] + a, P0[2]), Point(P0[0] + a, P0[1], P0[2]),
+               Point(*P0)]
+        r = self.plan_cart(start_state=start_state(), waypoints=wps, allowed_planning_time=10.0)
+        self.assertTrue(r.success, r.message)
+        self.assertGreater(r.fraction, 0.99, r.message)
+        self.assertGreaterEqual(spline_min(r.trajectory, 0), X_LOWER - 1e-9)
 
     # rows 4, 5, 8: resolution bounded, never valid unchecked, empty trajectory refused
     def test_check_trajectory_bounds(self):
