@@ -6,7 +6,8 @@ finite (NaN, inf) are kept: the validator reports them as a failed check, not as
 
 Bounds on the input (each refused as unreadable input, exit code 2): a file of at most
 ``MAX_INPUT_BYTES`` (read in full only below it), YAML nested at most ``MAX_YAML_DEPTH`` levels (a
-JointTrajectory needs 5). YAML is parsed with libyaml (``yaml.CSafeLoader``) where available.
+JointTrajectory needs 5). YAML is parsed with libyaml (``yaml.CSafeLoader``) where available, first
+as an event stream (malformed or truncated input fails there, fast), then composed.
 """
 import csv
 import io
@@ -221,14 +222,35 @@ def _node_to_py(node, path, lines, line=None, depth=0, constructor=None):
     return constructor.construct_object(node, deep=True)
 
 
+def _yaml_error(e, source):
+    mark = getattr(e, "problem_mark", None)
+    return PlanError(f"malformed YAML: {getattr(e, 'problem', None) or e}", source, mark.line + 1 if mark else None)
+
+
+def _prescan(text, source):
+    """One pass over libyaml's events (about 10x faster than composing nodes, no recursion): a truncated
+    or malformed file fails here, and nesting deeper than MAX_YAML_DEPTH is refused before composing."""
+    depth = 0
+    try:
+        for ev in yaml.parse(text, Loader=_LOADER):
+            if isinstance(ev, (yaml.MappingStartEvent, yaml.SequenceStartEvent)):
+                depth += 1
+                if depth > MAX_YAML_DEPTH:
+                    raise PlanError(f"nested more than {MAX_YAML_DEPTH} levels deep (a JointTrajectory needs 5)",
+                                    source, ev.start_mark.line + 1)
+            elif isinstance(ev, (yaml.MappingEndEvent, yaml.SequenceEndEvent)):
+                depth -= 1
+    except yaml.YAMLError as e:
+        raise _yaml_error(e, source) from None
+
+
 def parse_yaml_text(text, expected, source="<yaml>"):
     """A JointTrajectory as ``rostopic echo`` prints it; several messages separated by '---' read the first."""
+    _prescan(text, source)
     try:
         docs = list(yaml.compose_all(text, Loader=_LOADER))
     except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        raise PlanError(f"malformed YAML: {getattr(e, 'problem', None) or e}", source,
-                        mark.line + 1 if mark else None) from None
+        raise _yaml_error(e, source) from None
     except RecursionError:
         raise PlanError(f"malformed YAML: nested too deep to read (at most {MAX_YAML_DEPTH} levels)", source) from None
     docs = [d for d in docs if d is not None
