@@ -152,6 +152,14 @@ class PlanningFaultsTest(unittest.TestCase):
             self.assertFalse(res.success)
             self.assertIn("dimensions", res.message)
             self.assertIn("0.001", res.message)
+        # the smallest accepted obstacle: the dense re-check at its 0.5 mm stays within the request's time
+        tiny = sphere(0.0005)
+        tiny.pose.position = Point(P0[0] + 1.0, P0[1] + 0.5, P0[2] + 0.4)
+        self.assertTrue(self.set_obs(obstacles=[tiny]).success)
+        r = self.plan_joint(start_state=start_state(), goal_positions=GOAL, planner="RRTConnect", seed=5,
+                            allowed_planning_time=2.0)
+        self.assertTrue(r.success, r.message)
+        print(f"plan with a 1 mm sphere (dense re-check 0.5 mm), allowed 2 s: {r.planning_time:.2f} s")
         res = self.set_obs(obstacles=[sphere(0.05)])
         self.assertTrue(res.success, res.message)
         try:
