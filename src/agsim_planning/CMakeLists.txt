@@ -45,6 +45,7 @@ include_directories(SYSTEM ${EIGEN3_INCLUDE_DIRS} ${OMPL_INCLUDE_DIRS} ${orocos_
 add_library(${PROJECT_NAME}_core
   src/collision_checker.cpp
   src/planner.cpp
+  src/request_limits.cpp
   src/robot_model.cpp
   src/time_parameterization.cpp
 )
@@ -80,8 +81,9 @@ if(CATKIN_ENABLE_TESTING)
   target_compile_definitions(${PROJECT_NAME}_test_core PRIVATE
     AGSIM_DESCRIPTION_DIR="${agsim_description_SOURCE_PREFIX}")
   target_link_libraries(${PROJECT_NAME}_test_core ${orocos_kdl_LIBRARIES} ${PROJECT_NAME}_core)
-  catkin_install_python(PROGRAMS test/test_planning_node.py test/test_plan_and_go.py
+  catkin_install_python(PROGRAMS test/test_planning_faults.py test/test_planning_node.py test/test_plan_and_go.py
     DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+  add_rostest(test/faults.test)
   add_rostest(test/planning.test)
   add_rostest(test/plan_and_go.test)
 endif()
