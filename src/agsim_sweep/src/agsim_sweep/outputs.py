@@ -29,7 +29,7 @@ def wilson(k, n, z=1.959964):
     den = 1.0 + z * z / n
     c = (p + z * z / (2 * n)) / den
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return max(0.0, c - half), min(1.0, c + half)
+    return (0.0 if k == 0 else max(0.0, c - half)), (1.0 if k == n else min(1.0, c + half))
 
 
 def _f(r, k):

@@ -55,7 +55,7 @@ class Store:
             if not text.endswith("\n"):
                 text = text[:text.rfind("\n") + 1]   # torn last line
             for r in csv.DictReader(io.StringIO(text)):
-                if r.get("job_id"):
+                if r.get("job_id") and r["job_id"] != "job_id":
                     out[r["job_id"]] = r
         return out
 
@@ -66,8 +66,9 @@ class Store:
     def write(self, row):
         """Append one row to this session's part file, durably."""
         if self._fh is None:
-            self.part_path = os.path.join(self.parts, f"part-{time.strftime('%Y%m%dT%H%M%S')}-{os.getpid()}.csv")
-            self._fh = open(self.part_path, "a", encoding="utf-8", newline="")
+            self.part_path = os.path.join(self.parts, f"part-{time.strftime('%Y%m%dT%H%M%S')}-{os.getpid()}-"
+                                                      f"{time.time_ns() % 10 ** 9:09d}.csv")
+            self._fh = open(self.part_path, "x", encoding="utf-8", newline="")
             self._w = csv.DictWriter(self._fh, self.columns, extrasaction="ignore", lineterminator="\n")
             self._w.writeheader()
         buf = io.StringIO()

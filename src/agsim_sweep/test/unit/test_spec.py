@@ -1,0 +1,126 @@
+"""Spec checking: bad input is refused before anything starts, naming the field; ids are deterministic."""
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import yaml
+
+from agsim_sweep import spec as S
+
+MAP = {"kind": "workspace_map", "goals": {"grid": {"x": [1.0, 3.0, 3], "y": [-2.4, -1.7, 2], "z": [1.15, 1.6, 2]}}}
+
+
+def refused(data, field, tmp_path, **kw):
+    data = {**data, "output": {"dir": str(tmp_path / "out")}}
+    with pytest.raises(S.SpecError) as e:
+        S.check(data, **kw)
+    assert e.value.field == field, str(e.value)
+    return str(e.value)
+
+
+@pytest.mark.parametrize("patch,field,words", [
+    ({"kind": "heat_map"}, "kind", "unknown kind"),
+    ({"aico": {"h": 0.0}}, "aico.h", "> 0"),
+    ({"aico": {"T": 1}}, "aico.T", ">= 2"),
+    ({"aico": {"T": 2.5}}, "aico.T", "integer"),
+    ({"aico": {"rho_final": -1}}, "aico.rho_final", "> 0"),
+    ({"aico": {"H": [1, 2]}}, "aico.H", "9 diagonal"),
+    ({"aico": {"gamma": 1}}, "aico.gamma", "unknown field"),
+    ({"goals": {"grid": {"x": [1.0, 3.0, 3], "y": [-2.4, -1.7, 2], "z": [0.1, 1.6, 2]}}}, "goals.grid.z.min", ">="),
+    ({"goals": {"grid": {"x": [1.0, 3.0, 0], "y": [-2.4, -1.7, 2], "z": [1.15, 1.6, 2]}}}, "goals.grid.x.count", ">="),
+    ({"goals": {"box": {"lo": [1, -2, 1.2], "hi": [0, -1, 1.5], "count": 5}}}, "goals.box.hi", "< lo"),
+    ({"goals": {"points": [[1, -2, 9.0]]}}, "goals.points[0]", "z = 9"),
+    ({"planners": ["prm"]}, "planners[0]", "unknown planner"),
+    ({"planners": ["aico", "rrt"]}, "planners[1]", "ROS-free"),
+    ({"seed": -1}, "seed", ">= 0"),
+    ({"tolerance": 0}, "tolerance", "> 0"),
+    ({"colour": "red"}, "colour", "unknown field"),
+])
+def test_bad_workspace_map_fields_are_named(tmp_path, patch, field, words):
+    msg = refused({**MAP, **patch}, field, tmp_path)
+    assert words in msg
+
+
+def test_monte_carlo_refusals(tmp_path, plan_file):
+    base = {"kind": "monte_carlo", "plan": plan_file, "runs": 3}
+    assert "unreadable plan" in refused({**base, "plan": str(tmp_path / "nope.yaml")}, "plan", tmp_path)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("joint_names: [a, b]\npoints: []\n")
+    refused({**base, "plan": str(bad)}, "plan", tmp_path)
+    assert "not supported yet" in refused({**base, "perturb": {"disturbance": {"force": 5}}},
+                                          "perturb.disturbance", tmp_path)
+    refused({**base, "perturb": {"gains": 1.5}}, "perturb.gains", tmp_path)
+    refused({**base, "perturb": {"payload": [3, 1]}}, "perturb.payload", tmp_path)
+    refused({**base, "runs": 0}, "runs", tmp_path)
+    sp = S.check({**base, "perturb": {"payload": 2.0}, "output": {"dir": str(tmp_path / "o")}})
+    assert sp.data["perturb"]["payload"] == [0.0, 2.0] and len(sp.jobs) == 3
+
+
+def test_parameter_sweep_grid_is_a_product(tmp_path):
+    sp = S.check({"kind": "parameter_sweep", "goals": {"points": [[2.0, -2.0, 1.3], [2.5, -1.8, 1.5]]},
+                  "grid": {"H": [1.0, [10, 5, 1, 1, 1, 1, 1, 1, 1]], "rho_final": [100, 1000, "1e4"], "T": [30]},
+                  "output": {"dir": str(tmp_path)}})
+    assert len(sp.jobs) == 2 * 3 * 2
+    combos = {(str(j.params["aico"]["H"]), j.params["aico"]["rho_final"]) for j in sp.jobs}
+    assert len(combos) == 6
+    refused({"kind": "parameter_sweep", "goals": MAP["goals"], "grid": {"h": [0.1, 2.0]}}, "grid.h[1]", tmp_path)
+
+
+def test_job_ids_are_deterministic_and_depend_on_what_is_computed(tmp_path):
+    a = S.check({**MAP, "output": {"dir": str(tmp_path / "a")}})
+    b = S.check({**MAP, "output": {"dir": str(tmp_path / "b")}})        # other output: same jobs
+    c = S.check({**MAP, "aico": {"T": 50}, "output": {"dir": str(tmp_path / "a")}})
+    ids = [j.job_id for j in a.jobs]
+    assert len(set(ids)) == len(ids) == 12
+    assert ids == [j.job_id for j in b.jobs]
+    assert not set(ids) & {j.job_id for j in c.jobs}
+    assert a.jobs[5].job_id == S.job_id(a.identity, 5)
+
+
+def test_box_goals_are_seeded_and_inside(tmp_path):
+    box = {"lo": [0.8, -2.6, 1.15], "hi": [3.3, -1.5, 1.7], "count": 50}
+    g1 = [j.params["goal"] for j in S.check({"kind": "workspace_map", "seed": 9, "goals": {"box": box},
+                                             "output": {"dir": str(tmp_path)}}).jobs]
+    g2 = [j.params["goal"] for j in S.check({"kind": "workspace_map", "seed": 9, "goals": {"box": box},
+                                             "output": {"dir": str(tmp_path)}}).jobs]
+    g3 = [j.params["goal"] for j in S.check({"kind": "workspace_map", "seed": 10, "goals": {"box": box},
+                                             "output": {"dir": str(tmp_path)}}).jobs]
+    G = np.array(g1)
+    assert g1 == g2 and g1 != g3
+    assert (G >= box["lo"]).all() and (G <= box["hi"]).all() and G[:, 2].min() < 1.25
+
+
+def _cli(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "agsim_sweep.cli", *args], capture_output=True, text=True,
+                          timeout=120, cwd=cwd)
+
+
+def test_cli_refuses_a_bad_spec_with_exit_2_before_starting(tmp_path):
+    out = tmp_path / "out"
+    spec = tmp_path / "bad.yaml"
+    spec.write_text(yaml.safe_dump({**MAP, "aico": {"h": 5.0}, "output": {"dir": str(out)}}))
+    r = _cli(str(spec))
+    assert r.returncode == 2, r.stderr
+    assert "aico.h" in r.stderr and "<= 1" in r.stderr
+    assert not out.exists()                               # nothing started
+    spec.write_text("kind: [unclosed\n")
+    r = _cli(str(spec))
+    assert r.returncode == 2 and "not valid YAML" in r.stderr
+    r = _cli(str(tmp_path / "missing.yaml"))
+    assert r.returncode == 2 and "cannot read" in r.stderr
+
+
+def test_example_specs_check(tmp_path, plan_file):
+    cfg = os.path.join(os.path.dirname(__file__), "..", "..", "config")
+    for name in ("workspace_map.yaml", "parameter_sweep.yaml"):
+        r = _cli(os.path.join(cfg, name), "--check", "--out", str(tmp_path / name), cwd=str(tmp_path))
+        assert r.returncode == 0, r.stderr
+    # the Monte-Carlo example names plan.yaml beside it: check it with a copy
+    with open(os.path.join(cfg, "monte_carlo.yaml")) as f:
+        mc = yaml.safe_load(f)
+    mc["plan"] = plan_file
+    (tmp_path / "mc.yaml").write_text(yaml.safe_dump(mc))
+    r = _cli(str(tmp_path / "mc.yaml"), "--check", "--out", str(tmp_path / "mc"))
+    assert r.returncode == 0 and "200 jobs" in r.stdout, r.stderr
