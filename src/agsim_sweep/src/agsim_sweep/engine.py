@@ -97,13 +97,9 @@ def failed_row(job, status, message):
 def local_cluster(n_workers=None, quiet=True):
     """LocalCluster with one single-threaded worker process per core (the nanny pins BLAS to 1 thread)."""
     from distributed import LocalCluster
-    try:
-        import bokeh  # noqa: F401
-        dash = ":0"
-    except ImportError:
-        dash = None
+    # ":0": a free port for the scheduler's HTTP server (the dashboard too, where bokeh is installed)
     return LocalCluster(n_workers=n_workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                        dashboard_address=dash, silence_logs=logging.ERROR if quiet else logging.WARNING)
+                        dashboard_address=":0", silence_logs=logging.ERROR if quiet else logging.WARNING)
 
 
 def run_sweep(spec, client=None, scheduler=None, n_workers=None, serial=False, fresh=False, retry_failed=False,

@@ -1,0 +1,146 @@
+"""On a real 2-process LocalCluster: a sweep's table equals the serial run's; a worker killed mid-sweep
+loses nothing and counts nothing twice; KilledWorker is reported per job; a resumed sweep skips what is
+written; a client killed halfway resumes to the same table."""
+import csv
+import glob
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import yaml
+
+from agsim_sweep import engine
+from conftest import small_map
+
+VOLATILE = ("wall_s", "worker", "solve_s")
+
+
+def part_ids(out_dir):
+    """Every job id written to any part file (with repeats, if there were any)."""
+    ids = []
+    for p in glob.glob(os.path.join(out_dir, "parts", "*.csv")):
+        with open(p, newline="") as f:
+            ids += [r["job_id"] for r in csv.DictReader(f)]
+    return ids
+
+
+def strip(rows):
+    return {r["job_id"]: {k: v for k, v in r.items() if k not in VOLATILE} for r in rows}
+
+
+def test_local_cluster_sweep_equals_the_serial_run(tmp_path, client):
+    dask_spec = small_map(tmp_path / "dask")
+    res = engine.run_sweep(dask_spec, client=client, progress=False, log=lambda s: None, render=False)
+    serial = engine.run_sweep(small_map(tmp_path / "serial"), serial=True, progress=False, log=lambda s: None,
+                              render=False)
+    assert res.ok == res.total == 8 and serial.ok == 8
+    assert strip(res.rows) == strip(serial.rows)
+    assert len({r["worker"] for r in res.rows}) == 2          # both worker processes took jobs
+
+
+def _killer(state):
+    """on_row hook: after the first row, SIGKILL a worker process that is running a job right now."""
+    def on_row(row, client):
+        if state.get("pid") or row["status"] != "ok":
+            return
+        for _ in range(100):
+            busy = [w for w, keys in client.processing().items() if keys]
+            if busy:
+                break
+            time.sleep(0.05)
+        addr = busy[0]
+        state["pid"] = client.run(os.getpid, workers=[addr])[addr]
+        state["keys"] = list(client.processing()[addr])
+        os.kill(state["pid"], signal.SIGKILL)
+    return on_row
+
+
+def test_a_worker_killed_mid_sweep_loses_nothing_and_counts_nothing_twice(tmp_path, client):
+    sp = small_map(tmp_path / "kill", n=(3, 2, 2))
+    state = {}
+    res = engine.run_sweep(sp, client=client, progress=False, log=lambda s: None, render=False,
+                           on_row=_killer(state))
+    assert state.get("pid") and state["keys"], "no worker was killed while running a job"
+    ids = part_ids(sp.output_dir)
+    assert sorted(ids) == sorted(j.job_id for j in sp.jobs)       # every job exactly once
+    assert res.ok == 12 and res.killed == 0                       # rescheduled (allowed-failures 3)
+    # the jobs the dead worker held were finished elsewhere, by a process that is not the dead one
+    by_id = {r["job_id"]: r for r in res.rows}
+    for key in state["keys"]:
+        assert not by_id[key.replace("sweep-", "")]["worker"].endswith(f":{state['pid']}")
+    client.wait_for_workers(2, timeout=120)                       # the nanny restarted the worker
+
+
+def test_killed_worker_is_reported_per_job(tmp_path):
+    """allowed-failures 0: the job on the killed worker ends with KilledWorker, a 'killed' row; the rest run."""
+    import dask
+    from distributed import Client
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        cluster = engine.local_cluster(2)
+        with Client(cluster) as c:
+            c.wait_for_workers(2, timeout=120)
+            sp = small_map(tmp_path / "killed", n=(3, 1, 2))
+            state = {}
+            res = engine.run_sweep(sp, client=c, progress=False, log=lambda s: None, render=False,
+                                   on_row=_killer(state))
+        cluster.close()
+    killed = [r for r in res.rows if r["status"] == "killed"]
+    assert len(killed) == res.killed >= 1
+    assert {r["job_id"] for r in killed} <= {k.replace("sweep-", "") for k in state["keys"]}
+    assert all("KilledWorker" in r["message"] for r in killed)
+    assert res.ok + res.killed == res.total == 6
+    assert sorted(part_ids(sp.output_dir)) == sorted(j.job_id for j in sp.jobs)
+    # a resume with --retry-failed runs the killed jobs again and replaces their rows
+    again = engine.run_sweep(sp, serial=True, retry_failed=True, progress=False, log=lambda s: None, render=False)
+    assert again.ran == res.killed and again.ok == res.killed
+    assert all(r["status"] == "ok" for r in again.rows) and len(again.rows) == 6
+
+
+def test_a_resumed_sweep_skips_what_is_written(tmp_path, client):
+    sp = small_map(tmp_path / "resume", n=(2, 2, 2))
+
+    class Stop(Exception):
+        pass
+
+    def stop_after_3(row, _client):
+        if len(part_ids(sp.output_dir)) >= 3:
+            raise Stop()
+
+    try:
+        engine.run_sweep(sp, serial=True, progress=False, log=lambda s: None, render=False, on_row=stop_after_3)
+    except Stop:
+        pass
+    first = set(part_ids(sp.output_dir))
+    assert len(first) == 3
+    res = engine.run_sweep(sp, client=client, progress=False, log=lambda s: None, render=False)
+    assert res.skipped == 3 and res.ran == 5 and res.ok == 5
+    assert sorted(part_ids(sp.output_dir)) == sorted(j.job_id for j in sp.jobs)
+    again = engine.run_sweep(sp, client=client, progress=False, log=lambda s: None, render=False)
+    assert again.skipped == 8 and again.ran == 0 and len(again.rows) == 8
+
+
+def test_a_client_killed_halfway_resumes_to_the_same_table(tmp_path):
+    """SIGKILL the `sweep` command itself once a few rows are on disk; the second run completes the table."""
+    out = tmp_path / "cli"
+    data = {"kind": "workspace_map", "name": "cli", "seed": 4, "aico": {"T": 20},
+            "goals": {"grid": {"x": [1.0, 3.0, 3], "y": [-2.4, -1.7, 2], "z": [1.15, 1.6, 2]}},
+            "output": {"dir": str(out)}}
+    spec = tmp_path / "spec.yaml"
+    spec.write_text(yaml.safe_dump(data))
+    cmd = [sys.executable, "-m", "agsim_sweep.cli", str(spec), "--serial", "-q"]
+    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and len(part_ids(str(out)) if (out / "parts").is_dir() else []) < 3:
+        time.sleep(0.1)
+    p.kill()
+    p.wait(timeout=30)
+    half = part_ids(str(out))
+    assert 3 <= len(half) < 12 and len(set(half)) == len(half)
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    ids = part_ids(str(out))
+    assert len(ids) == len(set(ids)) == 12
+    with open(out / "table.csv", newline="") as f:
+        assert len(list(csv.DictReader(f))) == 12
