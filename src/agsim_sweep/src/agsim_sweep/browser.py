@@ -143,8 +143,8 @@ def check_page(path, timeout=60.0, settle=0.5, binary=None):
                 d = p.get("exceptionDetails", {})
                 rep.errors.append("script error: " + (d.get("exception", {}).get("description") or d.get("text", "")))
             elif meth == "Runtime.consoleAPICalled" and p.get("type") == "error":
-                rep.errors.append("console.error: " + " ".join(str(a.get("value", a.get("description", "")))
-                                                                for a in p.get("args", [])))
+                args = [str(a.get("value", a.get("description", ""))) for a in p.get("args", [])]
+                rep.errors.append("console.error: " + " ".join(args))
             elif meth == "Log.entryAdded" and p.get("entry", {}).get("level") == "error":
                 e = p["entry"]
                 rep.errors.append(f"log error: {e.get('text', '')} {e.get('url', '')}".strip())

@@ -16,10 +16,10 @@ from agsim_sweep import blas
 
 blas.pin_one_thread()
 
-COMMON = ["job_id", "index", "status", "passed", "message", "wall_s", "worker"]
+COMMON = ["job_id", "index", "status", "passed", "message", "wall_s", "cpu_s", "worker"]
 _PLAN_COLS = ["planner", "goal_x", "goal_y", "goal_z", "T", "h", "H", "rho_path", "rho_final", "combo",
               "sweeps", "converged", "solve_s", "plan_error", "gantry_travel", "duration", "static",
-              "executed", "exec_code", "reach_error", "track_error", "success"]
+              "executed", "exec_code", "reach_error", "track_error", "success", "plan_s", "validate_s", "sim_s"]
 COLUMNS = {
     "workspace_map": COMMON + _PLAN_COLS,
     "parameter_sweep": COMMON + _PLAN_COLS,
@@ -50,10 +50,11 @@ def _limits(model, key):
 
 def run(job):
     """Run one job; returns its row (exceptions propagate: the engine records them as failed rows)."""
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     fn = monte_carlo_job if job.kind == "monte_carlo" else plan_job
     row = fn(job.params)
     row.update(job_id=job.job_id, index=job.index, status="ok", wall_s=round(time.perf_counter() - t0, 4),
+               cpu_s=round(time.process_time() - c0, 4),
                worker=f"{socket.gethostname()}:{os.getpid()}")
     row.setdefault("message", "")
     row["passed"] = bool(row.get("success"))
@@ -106,17 +107,23 @@ def plan_job(p):
     row = {"planner": p["planner"], "goal_x": goal[0], "goal_y": goal[1], "goal_z": goal[2], "T": o["T"],
            "h": o["h"], "H": H, "rho_path": o["rho_path"], "rho_final": o["rho_final"],
            "combo": "-".join(map(str, p.get("combo", [])))}
+    w = time.perf_counter()
     res, t, X, V, A = plan_aico(model, goal, p["start"], o)
+    row["plan_s"] = round(time.perf_counter() - w, 4)
+    w = time.perf_counter()
     row.update(sweeps=res.sweeps, converged=res.status == "converged", solve_s=round(res.solve_time, 4),
                plan_error=float(np.linalg.norm(model.fk(X[-1]) - goal)),
                gantry_travel=float(np.abs(np.diff(X[:, :2], axis=0)).sum()), duration=float(t[-1]))
     rep = validate_arrays(model.joint_names, t, X, V, A, model=model, options=Options(dynamic=False))
     row["static"] = rep.verdict
+    row["validate_s"] = round(time.perf_counter() - w, 4)
     msgs = list(rep.reasons[:1])
     row["executed"] = bool(p["execute"])
     ok = rep.verdict == "PASS" and row["plan_error"] <= p["tolerance"]
     if p["execute"]:
+        w = time.perf_counter()
         ex = execute(model, t, X, V, A, start=X[0], settle_time=p["settle_time"])
+        row["sim_s"] = round(time.perf_counter() - w, 4)
         row["exec_code"] = int(ex.error_code)
         if ex.error_code != 0:
             msgs.append(f"execution: {ex.error_name}: {ex.error_string}")

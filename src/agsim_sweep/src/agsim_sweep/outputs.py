@@ -173,8 +173,9 @@ def monte_carlo_factors_png(rows, path, tolerance):
     """Final error against each perturbation (which factor breaks the plan)."""
     plt = _plt()
     done = [r for r in rows if r.get("status", "ok") == "ok"]
-    keys = [("gain_min", "smallest gain factor"), ("payload_kg", "payload (kg)"), ("friction_max", "largest "
-            "joint friction (N m or N)"), ("offset_max", "start offset, max (rad or m)"), ("delay_s", "start delay (s)")]
+    keys = [("gain_min", "smallest gain factor"), ("payload_kg", "payload (kg)"),
+            ("friction_max", "largest joint friction (N m or N)"), ("offset_max", "start offset, max (rad or m)"),
+            ("delay_s", "start delay (s)")]
     fig, axes = plt.subplots(1, len(keys), figsize=(3.2 * len(keys), 3.2), sharey=True)
     y = np.array([_f(r, "final_error") for r in done]) * 1000
     col = ["tab:green" if _b(r, "passed") else "tab:red" for r in done]

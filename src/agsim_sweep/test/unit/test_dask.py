@@ -14,7 +14,7 @@ import yaml
 from agsim_sweep import engine
 from conftest import small_map
 
-VOLATILE = ("wall_s", "worker", "solve_s")
+VOLATILE = ("wall_s", "cpu_s", "worker", "solve_s", "plan_s", "validate_s", "sim_s")  # timings
 
 
 def part_ids(out_dir):

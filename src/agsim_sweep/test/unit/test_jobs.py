@@ -4,7 +4,7 @@ import numpy as np
 from agsim_sweep import jobs as J
 from agsim_sweep import spec as S
 
-VOLATILE = ("wall_s", "worker", "solve_s")
+VOLATILE = ("wall_s", "cpu_s", "worker", "solve_s", "plan_s", "validate_s", "sim_s")  # timings
 
 
 def _same(a, b):
