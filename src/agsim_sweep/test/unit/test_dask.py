@@ -144,3 +144,47 @@ def test_a_client_killed_halfway_resumes_to_the_same_table(tmp_path):
     assert len(ids) == len(set(ids)) == 12
     with open(out / "table.csv", newline="") as f:
         assert len(list(csv.DictReader(f))) == 12
+
+
+def test_the_documented_cluster_commands(tmp_path):
+    """`python3 -m dask scheduler` + `python3 -m dask worker` (README), then `sweep --scheduler tcp://...`."""
+    sched_file = tmp_path / "scheduler.json"
+    env = dict(os.environ)
+    procs = [subprocess.Popen([sys.executable, "-m", "dask", "scheduler", "--port", "0", "--no-dashboard",
+                               "--scheduler-file", str(sched_file)], env=env, stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL)]
+    try:
+        deadline = time.monotonic() + 120
+        while not sched_file.exists() and time.monotonic() < deadline:
+            time.sleep(0.2)
+        import json
+        addr = json.loads(sched_file.read_text())["address"]
+        procs.append(subprocess.Popen([sys.executable, "-m", "dask", "worker", addr, "--nworkers", "2", "--nthreads",
+                                       "1", "--no-dashboard"], env=env, stdout=subprocess.DEVNULL,
+                                      stderr=subprocess.DEVNULL))
+        from distributed import Client
+        with Client(addr, timeout=60) as c:
+            c.wait_for_workers(2, timeout=120)
+        data = {"kind": "workspace_map", "name": "cluster", "aico": {"T": 15},
+                "goals": {"grid": {"x": [1.0, 3.0, 2], "y": [-2.0, -2.0, 1], "z": [1.15, 1.6, 2]}},
+                "output": {"dir": str(tmp_path / "out")}}
+        spec = tmp_path / "spec.yaml"
+        spec.write_text(yaml.safe_dump(data))
+        r = subprocess.run([sys.executable, "-m", "agsim_sweep.cli", str(spec), "--scheduler", addr], env=env,
+                           capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r.stderr
+        assert f"cluster: {addr}, 2 workers" in r.stderr
+        with open(tmp_path / "out" / "table.csv", newline="") as f:
+            rows = list(csv.DictReader(f))
+        assert len(rows) == 4 and all(r["status"] == "ok" for r in rows)
+        r = subprocess.run([sys.executable, "-m", "agsim_sweep.cli", str(spec), "--scheduler", "tcp://127.0.0.1:9"],
+                           env=env, capture_output=True, text=True, timeout=120)
+        assert "4 already in" in r.stderr and r.returncode == 0      # nothing left to run: no connection needed
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in procs:
+            try:
+                p.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                p.kill()
