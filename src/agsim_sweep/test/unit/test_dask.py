@@ -12,7 +12,7 @@ import time
 import yaml
 
 from agsim_sweep import engine
-from conftest import small_map
+from sweep_helpers import small_map
 
 VOLATILE = ("wall_s", "cpu_s", "worker", "solve_s", "plan_s", "validate_s", "sim_s")  # timings
 

@@ -61,7 +61,7 @@ def test_browser_check_catches_broken_images_and_script_errors(tmp_path):
 
 
 def test_workspace_page_loads_clean_in_chromium(tmp_path):
-    from conftest import small_map
+    from sweep_helpers import small_map
     sp = small_map(tmp_path / "map", n=(2, 1, 2), T=15)
     res = engine.run_sweep(sp, serial=True, progress=False, log=lambda s: None)
     assert res.outputs["html"] == os.path.join(sp.output_dir, "index.html")
