@@ -242,7 +242,8 @@ def check(data, source="<spec>", base_dir="."):
     kind = data.get("kind")
     if kind not in KINDS:
         raise SpecError("kind", f"unknown kind {kind!r} (known: {', '.join(KINDS)})")
-    d = {"kind": kind, "name": str(data.get("name") or os.path.splitext(os.path.basename(source))[0] or kind)}
+    default_name = kind if source.startswith("<") else os.path.splitext(os.path.basename(source))[0]
+    d = {"kind": kind, "name": str(data.get("name") or default_name or kind)}
     d["seed"] = _num(data, "seed", "", default=0, lo=0, hi=2 ** 32 - 1, integer=True)
     d["retries"] = _num(data, "retries", "", default=0, lo=0, hi=10, integer=True)
     d["timeout"] = _num(data, "timeout", "", default=600.0, lo=0.0, hi=86400.0, lo_open=True)
