@@ -98,7 +98,12 @@ def main(argv=None):
     print(f"  speed-up 2 vs 1 workers: {speed:.2f}x (target >= 1.8x: {'met' if speed >= 1.8 else 'NOT met'})")
     print(f"  Dask overhead per job: {1000 * over:.1f} ms = {100 * over / per:.1f} % of a serial job "
           f"(target < 5 %: {'met' if over / per < 0.05 else 'NOT met'})")
-    print("  (wall figures: the machine is shared; a load average above the core count slows the 2-worker run most)")
+    c_s, c_1 = _cpu(rows), _cpu(rows1)
+    print(f"  the same in CPU time (load-independent): a job costs {1000 * (c_1 - c_s):.1f} ms = "
+          f"{100 * (c_1 - c_s) / c_s:.1f} % more CPU in a Dask worker (its threads included) than serially; "
+          f"CPU share of the serial run {100 * c_s / per:.0f} % of a core")
+    print("  (wall figures: the machine is shared; when the load average exceeds the cores, wall ratios measure "
+          "the share of the CPU each run got, not Dask)")
     if a.full:
         full(a.out or tmp)
     return 0
