@@ -9,6 +9,22 @@ generate_messages(DEPENDENCIES geometry_msgs std_msgs trajectory_msgs)
 
 catkin_package(CATKIN_DEPENDS geometry_msgs message_runtime std_msgs trajectory_msgs)
 
+# agsim_aico._core: the compiled AICO sweeps (C++17, Eigen, KDL) as a pybind11 extension. It is built
+# into the devel space's python package directory, where catkin's __init__.py relay of agsim_aico makes
+# `import agsim_aico._core` work beside the sources; agsim_aico.compiled falls back to numpy without it.
+find_package(Eigen3 REQUIRED)
+find_package(orocos_kdl REQUIRED)
+find_package(pybind11 REQUIRED)
+pybind11_add_module(${PROJECT_NAME}_core MODULE src/core/module.cpp src/core/sweeper.cpp)
+target_include_directories(${PROJECT_NAME}_core PRIVATE include)
+target_include_directories(${PROJECT_NAME}_core SYSTEM PRIVATE ${EIGEN3_INCLUDE_DIRS} ${orocos_kdl_INCLUDE_DIRS})
+target_link_libraries(${PROJECT_NAME}_core PRIVATE ${orocos_kdl_LIBRARIES})
+target_compile_features(${PROJECT_NAME}_core PRIVATE cxx_std_17)
+target_compile_options(${PROJECT_NAME}_core PRIVATE -O3 -Wall -Wextra)
+set_target_properties(${PROJECT_NAME}_core PROPERTIES OUTPUT_NAME _core
+  LIBRARY_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_PYTHON_DESTINATION})
+install(TARGETS ${PROJECT_NAME}_core LIBRARY DESTINATION ${CATKIN_PACKAGE_PYTHON_DESTINATION})
+
 catkin_install_python(PROGRAMS scripts/aico_node scripts/experiments scripts/bench test/test_aico_node
   test/test_aico_execute
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

@@ -52,6 +52,7 @@ class Options:
     adaptive_damping: bool = True
     alpha_min: float = 1.0 / 128
     clamp: bool = True            #: clamp x_hat and the result to the model's state bounds
+    backend: str = "auto"         #: "auto" (compiled core when the problem has one), "numpy", "compiled"
 
 
 class AICO:
@@ -246,6 +247,13 @@ class AICO:
 
     # ------------------------------------------------------------------------------------------
     def solve(self, init=None):
+        # -- compiled-core dispatch (agsim_aico.compiled; the numpy path below is its oracle) --------
+        if type(self) is AICO and self.opt.backend != "numpy":
+            from agsim_aico.compiled import for_solver
+            fast = for_solver(self)
+            if fast is not None:
+                return fast.solve(init)
+        # -- end of dispatch ----------------------------------------------------------------------
         P, opt = self.problem, self.opt
         m, T, n = P.model, P.T, P.model.n
         self.T, self.n = T, n

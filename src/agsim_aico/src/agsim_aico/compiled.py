@@ -1,0 +1,227 @@
+"""The compiled AICO core (agsim_aico._core: C++17, Eigen, orocos KDL, pybind11) behind the numpy solver's API.
+
+``AICO(problem).solve()`` dispatches here (solver.py's hook) when every part of the problem has a
+compiled form: the model is a ``LinearModel``, an ``ArmKinematicModel`` or a ``UnicycleModel`` with
+constant disturbances (with or without bounded controls), and every task is a ``LinearTask``
+(state_select, the unicycle's position and speed), ``JointLimits``, ``EndEffectorPosition`` (KDL FK
+and Jacobian), ``TankCollision`` or ``CircleCollision`` (pairwise tasks such as ``OmegaBound`` enter
+through the model's bounded control prior on both paths). Anything else (a ``GenericModel``, a
+user's Python task, callable disturbances, n > 12) runs on the numpy path unchanged.
+
+``CompiledAICO`` is the numpy ``AICO`` with its per-time-step kernels (``_linearize``, ``_tasks``,
+``_bwd``, the forward and backward sweeps with the repeat rule) replaced by C++ that works in place on
+the solver's own arrays, so the outer loop (stopping rules, adaptive damping, best-sweep snapshot,
+result) is literally the numpy path's. The numpy path and ``naive.py`` are its test oracles.
+"""
+import numpy as np
+
+from agsim_aico import solver as _solver
+from agsim_aico.arm_model import ArmKinematicModel
+from agsim_aico.model import LinearModel
+from agsim_aico.task import JointLimits, LinearTask
+from agsim_aico.unicycle_model import UnicycleModel
+from agsim_aico.unicycle_tasks import CircleCollision
+
+try:
+    from agsim_aico import _core
+except ImportError as e:  # not built (a source checkout without catkin_make): numpy only
+    _core, IMPORT_ERROR = None, str(e)
+else:
+    IMPORT_ERROR = None
+
+_ARRAYS = ("Sinv", "sinv", "Vinv", "vinv", "R", "r", "A", "a", "B", "Winv", "E", "ET", "AtE", "b", "xhat")
+
+
+def available():
+    """True when the extension module is built and importable."""
+    return _core is not None
+
+
+def _chain(kdl_chain, cache={}):
+    """The C++ KDL chain rebuilt from a PyKDL chain's segments (cached per chain object)."""
+    key = id(kdl_chain)
+    hit = cache.get(key)
+    if hit is not None and hit[0] is kdl_chain:
+        return hit[1]
+    from agsim_description.model import frame_to_matrix
+    c = _core.Chain()
+    for i in range(kdl_chain.getNrOfSegments()):
+        seg = kdl_chain.getSegment(i)
+        j = seg.getJoint()
+        c.add_segment(int(j.getType()), [j.JointOrigin()[k] for k in range(3)], [j.JointAxis()[k] for k in range(3)],
+                      frame_to_matrix(seg.getFrameToTip()))
+    c.finish()
+    cache[key] = (kdl_chain, c)
+    return c
+
+
+def _chain_from_kin(kin, cache={}):
+    """The C++ KDL chain from an agsim_aico.kinematics.ChainKinematics (the segments it read from KDL)."""
+    hit = cache.get(id(kin))
+    if hit is not None and hit[0] is kin:
+        return hit[1]
+    c = _core.Chain()
+    types = {"revolute": 0, "prismatic": 4, "fixed": 8}  # KDL::Joint::RotAxis, TransAxis, Fixed
+    for kind, w, p, F0, *_ in kin.segments:
+        c.add_segment(types[kind], p, w, F0)
+    c.finish()
+    cache[id(kin)] = (kin, c)
+    return c
+
+
+def _model(core, m):
+    """Configure the model; False when it has no compiled form."""
+    if type(m) is UnicycleModel:
+        if callable(m.mu) or callable(m.gamma):
+            return False
+        core.set_unicycle(m.h, float(m.mu), float(m.gamma))
+    elif type(m) in (LinearModel, ArmKinematicModel):
+        A, a, B = m.linearize(np.zeros((1, m.n)))
+        core.set_constant_model(np.array(A[0]), np.array(a[0]), np.array(B[0]))
+    else:
+        return False
+    core.set_noise(m.Q, m.H, m.Hinv)
+    if m.u_lower is not None:
+        core.set_control_bounds(m.u_lower, m.u_upper, m.bound_precision, m.bound_hysteresis)
+    return True
+
+
+def _term(core, term):
+    """Add one task term; False when the task has no compiled form."""
+    from agsim_aico.arm_tasks import EndEffectorPosition, TankCollision
+    task, y, rho = term.task, term.target, term.precision
+    kind = type(task)
+    if getattr(task, "pairwise", False):  # not a task message on either path (see Problem.task_messages)
+        return True
+    if kind is LinearTask:
+        core.add_linear(task.C, task.d, y, rho)
+    elif kind is JointLimits:
+        core.add_joint_limits(task.lo, task.hi, y, rho)
+    elif kind is EndEffectorPosition:
+        core.add_ee_position(_chain(task.robot.chain), y, rho)
+    elif kind is TankCollision:
+        core.add_tank(_chain_from_kin(task.kin), task.segments, task.lo, task.hi, task.eps, y, rho)
+    elif kind is CircleCollision:
+        core.add_circles(task.c, task.rad, task.eps, y, rho)
+    else:
+        return False
+    return True
+
+
+def build_core(problem, opt):
+    """A configured ``_core.Sweeper`` for the problem, or (None, why) when some part has no compiled form."""
+    if _core is None:
+        return None, f"extension not built ({IMPORT_ERROR})"
+    from agsim_aico.problem import Problem
+    m = problem.model
+    if type(problem).task_messages is not Problem.task_messages or type(problem).cost is not Problem.cost:
+        return None, "problem overrides task_messages or cost"
+    if not 1 <= m.n <= 12:
+        return None, f"state dimension {m.n} > 12"
+    core = _core.Sweeper(m.n, m.m, problem.T)
+    if not _model(core, m):
+        return None, f"model {type(m).__name__} has no compiled form"
+    for term in problem.terms:
+        if not _term(core, term):
+            return None, f"task {type(term.task).__name__} has no compiled form"
+    if opt.clamp and m.lower is not None:
+        core.set_state_bounds(m.lower, m.upper)
+    core.set_options(float(opt.theta), int(opt.max_repeats), float(opt.s0_precision))
+    return core, ""
+
+
+class _CompiledCost:
+    """The problem as the solver sees it, with ``cost`` evaluated in C++ (everything else is the problem's)."""
+
+    def __init__(self, problem, core):
+        self._problem, self._core = problem, core
+        self._names = [t.task.name for t in problem.terms]
+        self._linear = bool(getattr(problem.model, "linear", False))
+
+    def __getattr__(self, name):
+        return getattr(self._problem, name)
+
+    def cost(self, X):
+        X = np.ascontiguousarray(X, dtype=float)
+        if X.shape != (self._problem.T + 1, self._problem.model.n):
+            return self._problem.cost(X)
+        _, vals = self._core.cost(X, self._linear)
+        parts = {}
+        for name, c in zip(self._names, vals):
+            parts[name] = parts.get(name, 0.0) + c
+        parts["control"] = vals[-1]
+        return float(sum(parts.values())), parts
+
+
+class CompiledAICO(_solver.AICO):
+    """``AICO`` whose sweeps run in agsim_aico._core (same arithmetic, same outer loop)."""
+
+    def __init__(self, problem, options, core):
+        super().__init__(_CompiledCost(problem, core), options)
+        self.core = core
+        self._bound = None
+        self._cost_names = None
+
+    @classmethod
+    def make(cls, solver):
+        """The compiled twin of a numpy ``AICO`` (same problem and options), or None."""
+        core, _ = build_core(solver.problem, solver.opt)
+        return None if core is None else cls(solver.problem, solver.opt, core)
+
+    # -- binding the numpy arrays that solve() allocated ----------------------------------------
+    def _bind(self):
+        if self._bound is not self.Sinv:
+            arrs = [getattr(self, k) for k in _ARRAYS]
+            if not all(a.flags.c_contiguous and a.dtype == np.float64 for a in arrs):
+                raise TypeError("solver arrays must be C-contiguous float64")
+            self.core.bind(*arrs, self.n, self.problem.model.m)
+            self._bound = self.Sinv
+
+    def _deadline(self):
+        return np.inf if self.deadline is None else self.deadline
+
+    def _run(self, fn, *args):
+        try:
+            return fn(*args)
+        except _core.NotPositiveDefinite as e:
+            raise np.linalg.LinAlgError(str(e)) from None
+        except _core.TimeUp:
+            raise _solver._TimeUp() from None
+
+    # -- the kernels ------------------------------------------------------------------------------
+    def _linearize(self, ts):
+        if self.linear:  # time-invariant: done once, in numpy
+            return super()._linearize(ts)
+        self._bind()
+        self._run(self.core.linearize, np.atleast_1d(np.asarray(ts, dtype=np.int64)).tolist())
+
+    def _tasks(self, ts):
+        self._bind()
+        self._run(self.core.tasks, np.atleast_1d(np.asarray(ts, dtype=np.int64)).tolist())
+
+    def _bwd(self, t, R, r):
+        if R is not self.R or r is not self.r:
+            return super()._bwd(t, R, r)
+        self._bind()
+        self._run(self.core.bwd, int(t), False)
+
+    def _forward_sweep(self, cold):
+        self._bind()
+        self.repeats += self._run(self.core.forward_sweep, bool(cold), float(self.alpha), bool(self.linear),
+                                  bool(self.identity_A), self._deadline())
+
+    def _backward_sweep(self):
+        self._bind()
+        self.repeats += self._run(self.core.backward_sweep, float(self.alpha), bool(self.linear),
+                                  bool(self.identity_A), self._deadline())
+
+
+def for_solver(solver):
+    """solver.py's dispatch hook: the compiled twin of ``solver`` or None (numpy path)."""
+    backend = getattr(solver.opt, "backend", "auto")
+    if backend == "numpy":
+        return None
+    fast = CompiledAICO.make(solver)
+    if fast is None and backend == "compiled":
+        raise ValueError(f"backend='compiled' but {build_core(solver.problem, solver.opt)[1]}")
+    return fast

@@ -1,0 +1,155 @@
+// agsim_aico._core: pybind11 bindings of the compiled AICO sweeps (used by agsim_aico/compiled.py).
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include "agsim_aico/core.hpp"
+
+namespace py = pybind11;
+using agsim_aico::Chain;
+using agsim_aico::RowMat;
+using agsim_aico::Sweeper;
+using agsim_aico::Term;
+using Arr = py::array_t<double, py::array::c_style>;
+
+namespace {
+
+double* ptr(Arr& a, const char* name, py::ssize_t size) {
+  if (a.size() != size) throw std::invalid_argument(std::string("array ") + name + " has the wrong size");
+  return a.mutable_data();
+}
+
+Term make_term(Term::Kind kind, int dim, const RowMat& target, const Eigen::VectorXd& rho) {
+  Term t;
+  t.kind = kind;
+  t.dim = dim;
+  t.target = target;
+  t.rho = rho;
+  return t;
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() = "Compiled AICO sweeps (C++17, Eigen, orocos KDL): see agsim_aico.compiled";
+  py::register_exception<agsim_aico::NotPositiveDefinite>(m, "NotPositiveDefinite", PyExc_ArithmeticError);
+  py::register_exception<agsim_aico::TimeUp>(m, "TimeUp", PyExc_RuntimeError);
+
+  py::class_<Chain, std::shared_ptr<Chain>>(m, "Chain")
+      .def(py::init<>())
+      .def("add_segment", &Chain::add_segment, py::arg("type"), py::arg("origin"), py::arg("axis"), py::arg("tip"))
+      .def("finish", &Chain::finish)
+      .def_property_readonly("joints", &Chain::joints)
+      .def_property_readonly("segments", &Chain::segments)
+      .def(
+          "point_jacobian",
+          [](Chain& c, const Eigen::VectorXd& q, int upto) {
+            if (q.size() != c.joints()) throw std::invalid_argument("q has the wrong size");
+            Eigen::Vector3d p;
+            Eigen::Matrix<double, 3, Eigen::Dynamic> J;
+            c.point_jacobian(q.data(), upto, p, J);
+            return py::make_tuple(p, RowMat(J));
+          },
+          py::arg("q"), py::arg("upto") = -1, "Tip (or segment ``upto``'s tip) position (3,) and Jacobian (3, n)")
+      .def(
+          "point_jacobian_kdl",
+          [](Chain& c, const Eigen::VectorXd& q, int upto) {
+            if (q.size() != c.joints()) throw std::invalid_argument("q has the wrong size");
+            Eigen::Vector3d p;
+            Eigen::Matrix<double, 3, Eigen::Dynamic> J;
+            c.point_jacobian_kdl(q.data(), upto, p, J);
+            return py::make_tuple(p, RowMat(J));
+          },
+          py::arg("q"), py::arg("upto") = -1, "point_jacobian by KDL's ChainFkSolverPos_recursive and ChainJntToJacSolver");
+
+  py::class_<Sweeper>(m, "Sweeper")
+      .def(py::init<int, int, int>(), py::arg("n"), py::arg("m"), py::arg("T"))
+      .def("set_constant_model", &Sweeper::set_constant_model)
+      .def("set_unicycle", &Sweeper::set_unicycle)
+      .def("set_noise", &Sweeper::set_noise)
+      .def("set_control_bounds", &Sweeper::set_control_bounds)
+      .def("set_state_bounds", &Sweeper::set_state_bounds)
+      .def("set_options", &Sweeper::set_options)
+      .def("add_linear",
+           [](Sweeper& s, const RowMat& C, const Eigen::VectorXd& d, const RowMat& y, const Eigen::VectorXd& rho) {
+             Term t = make_term(Term::LINEAR, static_cast<int>(C.rows()), y, rho);
+             t.C = C;
+             t.d = d;
+             s.add_term(std::move(t));
+           })
+      .def("add_joint_limits",
+           [](Sweeper& s, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, const RowMat& y,
+              const Eigen::VectorXd& rho) {
+             Term t = make_term(Term::JOINT_LIMITS, static_cast<int>(lo.size()), y, rho);
+             t.lo = lo;
+             t.hi = hi;
+             s.add_term(std::move(t));
+           })
+      .def("add_ee_position",
+           [](Sweeper& s, std::shared_ptr<Chain> chain, const RowMat& y, const Eigen::VectorXd& rho) {
+             Term t = make_term(Term::EE_POSITION, 3, y, rho);
+             t.chain = std::move(chain);
+             s.add_term(std::move(t));
+           })
+      .def("add_tank",
+           [](Sweeper& s, std::shared_ptr<Chain> chain, const std::vector<int>& points, const Eigen::VectorXd& lo,
+              const Eigen::VectorXd& hi, double eps, const RowMat& y, const Eigen::VectorXd& rho) {
+             Term t = make_term(Term::TANK, 1, y, rho);
+             t.chain = std::move(chain);
+             t.points = points;
+             t.lo = lo;
+             t.hi = hi;
+             t.eps = eps;
+             s.add_term(std::move(t));
+           })
+      .def("add_circles",
+           [](Sweeper& s, const RowMat& centres, const Eigen::VectorXd& radii, double eps, const RowMat& y,
+              const Eigen::VectorXd& rho) {
+             Term t = make_term(Term::CIRCLES, 1, y, rho);
+             t.C = centres;
+             t.d = radii;
+             t.eps = eps;
+             s.add_term(std::move(t));
+           })
+      .def(
+          "bind",
+          [](Sweeper& s, Arr Sinv, Arr sinv, Arr Vinv, Arr vinv, Arr R, Arr r, Arr A, Arr a, Arr B, Arr Winv, Arr E,
+             Arr ET, Arr AtE, Arr b, Arr xhat, int n, int mc) {
+            const py::ssize_t N = s.T() + 1;
+            const py::ssize_t nn = N * n * n, nv = N * n;
+            s.bind(ptr(Sinv, "Sinv", nn), ptr(sinv, "sinv", nv), ptr(Vinv, "Vinv", nn), ptr(vinv, "vinv", nv),
+                   ptr(R, "R", nn), ptr(r, "r", nv), ptr(A, "A", nn), ptr(a, "a", nv), ptr(B, "B", N * n * mc),
+                   ptr(Winv, "Winv", nn), ptr(E, "E", nn), ptr(ET, "ET", nn), ptr(AtE, "AtE", nn), ptr(b, "b", nv),
+                   ptr(xhat, "xhat", nv));
+          },
+          "Work in place on the solver's arrays (they must stay alive and C-contiguous while bound)")
+      .def("linearize",
+           [](Sweeper& s, const std::vector<int>& ts) {
+             for (int t : ts) s.linearize(t);
+           })
+      .def("tasks",
+           [](Sweeper& s, const std::vector<int>& ts) {
+             for (int t : ts) s.tasks(t);
+           })
+      .def("bwd", &Sweeper::bwd, py::arg("t"), py::arg("sweep_start") = false)
+      .def(
+          "task",
+          [](Sweeper& s, int i, const Eigen::VectorXd& x, int t) {
+            agsim_aico::Vec ph;
+            agsim_aico::Mat J;
+            s.task_phi(s.term(i), x.data(), t, ph, &J);
+            return py::make_tuple(Eigen::VectorXd(ph), RowMat(J));
+          },
+          "phi (p,) and J (p, n) of term i at x (for tests)")
+      .def("forward_sweep", &Sweeper::forward_sweep, py::call_guard<py::gil_scoped_release>())
+      .def("backward_sweep", &Sweeper::backward_sweep, py::call_guard<py::gil_scoped_release>())
+      .def(
+          "cost",
+          [](Sweeper& s, Arr X, bool linear) {
+            std::vector<double> parts;
+            double c = s.cost(X.data(), parts, linear);
+            return py::make_tuple(c, parts);
+          },
+          "(total, [per-term costs..., transition cost]) of X (T+1, n), as Problem.cost");
+}
