@@ -92,7 +92,7 @@ def _term(core, term):
     task, y, rho = term.task, term.target, term.precision
     kind = type(task)
     if getattr(task, "pairwise", False):  # not a task message on either path (see Problem.task_messages)
-        return True
+        return "python"
     if kind is LinearTask:
         core.add_linear(task.C, task.d, y, rho)
     elif kind is JointLimits:
@@ -121,9 +121,13 @@ def build_core(problem, opt):
     core = _core.Sweeper(m.n, m.m, problem.T)
     if not _model(core, m):
         return None, f"model {type(m).__name__} has no compiled form"
-    for term in problem.terms:
-        if not _term(core, term):
+    core.python_terms = []  # pairwise terms: in the cost only, evaluated in numpy
+    for i, term in enumerate(problem.terms):
+        kind = _term(core, term)
+        if not kind:
             return None, f"task {type(term.task).__name__} has no compiled form"
+        if kind == "python":
+            core.python_terms.append(i)
     if opt.clamp and m.lower is not None:
         core.set_state_bounds(m.lower, m.upper)
     core.set_options(float(opt.theta), int(opt.max_repeats), float(opt.s0_precision))
@@ -146,8 +150,14 @@ class _CompiledCost:
         if X.shape != (self._problem.T + 1, self._problem.model.n):
             return self._problem.cost(X)
         _, vals = self._core.cost(X, self._linear)
-        parts = {}
-        for name, c in zip(self._names, vals):
+        parts, k, ts = {}, 0, None
+        for i, (name, term) in enumerate(zip(self._names, self._problem.terms)):
+            if i in self._core.python_terms:  # Problem.cost's own formula
+                ts = np.arange(len(X)) if ts is None else ts
+                phi, _ = term.task.evaluate(X, ts)
+                c = float(np.sum(term.precision * np.sum((term.target - phi) ** 2, axis=1)))
+            else:
+                c, k = vals[k], k + 1
             parts[name] = parts.get(name, 0.0) + c
         parts["control"] = vals[-1]
         return float(sum(parts.values())), parts
@@ -187,6 +197,11 @@ class CompiledAICO(_solver.AICO):
             raise np.linalg.LinAlgError(str(e)) from None
         except _core.TimeUp:
             raise _solver._TimeUp() from None
+
+    def _result(self, *args):
+        res = super()._result(*args)
+        res.solver_backend = "compiled"
+        return res
 
     # -- the kernels ------------------------------------------------------------------------------
     def _linearize(self, ts):

@@ -30,6 +30,7 @@ class Result:
     violations: dict = field(default_factory=dict)
     messages: dict = field(default_factory=dict)
     alpha_history: list = field(default_factory=list)
+    solver_backend: str = "numpy"  #: "compiled" when agsim_aico._core ran the sweeps (agsim_aico.compiled)
 
     @property
     def converged(self):

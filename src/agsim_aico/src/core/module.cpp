@@ -63,7 +63,7 @@ PYBIND11_MODULE(_core, m) {
           },
           py::arg("q"), py::arg("upto") = -1, "point_jacobian by KDL's ChainFkSolverPos_recursive and ChainJntToJacSolver");
 
-  py::class_<Sweeper>(m, "Sweeper")
+  py::class_<Sweeper>(m, "Sweeper", py::dynamic_attr())
       .def(py::init<int, int, int>(), py::arg("n"), py::arg("m"), py::arg("T"))
       .def("set_constant_model", &Sweeper::set_constant_model)
       .def("set_unicycle", &Sweeper::set_unicycle)

@@ -1,0 +1,204 @@
+"""The compiled core (agsim_aico._core) against its oracles: PyKDL, the numpy tasks and the numpy solver, naive.py."""
+import numpy as np
+import pytest
+
+from agsim_aico import AICO, GenericModel, Problem, arm, compiled, state_select
+from agsim_aico.arm_tasks import EndEffectorPosition, TankCollision
+from agsim_aico.experiments import definitions as d
+from agsim_aico.naive import naive_solve
+from agsim_aico.task import JointLimits
+from agsim_aico.unicycle_model import UnicycleModel
+from agsim_aico.unicycle_tasks import CircleCollision
+
+from test_exact import random_problem
+
+REL = 1e-9
+
+
+def both(prob, init=None, **opts):
+    """(compiled result, numpy result) of the same solve."""
+    rc = AICO(prob, backend="compiled", **opts).solve(init)
+    rn = AICO(prob, backend="numpy", **opts).solve(init)
+    return rc, rn
+
+
+def rel_diff(X, Y):
+    return float(np.max(np.abs(X - Y)) / max(np.max(np.abs(Y)), 1e-300))
+
+
+def assert_same(prob, init=None, **opts):
+    rc, rn = both(prob, init, **opts)
+    assert rc.sweeps == rn.sweeps, (rc.sweeps, rn.sweeps)
+    assert rc.repeats == rn.repeats
+    assert rc.status == rn.status, (rc.reason, rn.reason)
+    assert rel_diff(rc.trajectory, rn.trajectory) < REL, rel_diff(rc.trajectory, rn.trajectory)
+    assert abs(rc.cost - rn.cost) <= REL * abs(rn.cost)
+    return rc, rn
+
+
+def random_goals(robot, k, seed=12):
+    """Reachable goals: FK of configurations drawn inside the limits around the thesis start."""
+    rng = np.random.default_rng(seed)
+    q0 = np.asarray(robot.config.named_states["thesis_start"], float)
+    span = 0.3 * (robot.upper - robot.lower)
+    return [robot.fk(np.clip(q0 + rng.uniform(-0.5, 0.5, robot.n) * span, robot.lower, robot.upper))
+            for _ in range(k)]
+
+
+def test_extension_is_built():
+    assert compiled.available(), compiled.IMPORT_ERROR
+
+
+def test_chain_fk_and_jacobian_match_pykdl(robot):
+    ch = compiled._chain(robot.chain)
+    rng = np.random.default_rng(3)
+    for _ in range(30):
+        q = rng.uniform(robot.lower, robot.upper)
+        p, J = ch.point_jacobian(q)
+        pk, Jk = ch.point_jacobian_kdl(q)
+        np.testing.assert_allclose(p, robot.fk(q), atol=1e-12)
+        np.testing.assert_allclose(J, robot.jacobian(q), atol=1e-12)
+        np.testing.assert_allclose(p, pk, atol=1e-12)
+        np.testing.assert_allclose(J, Jk, atol=1e-12)
+
+
+def test_chain_check_value(robot):
+    """FK check value of arm_gantry_facts.md through the compiled chain: the thesis start's end effector."""
+    q = np.asarray(robot.config.named_states["thesis_start"], float)
+    p, _ = compiled._chain(robot.chain).point_jacobian(q)
+    np.testing.assert_allclose(p, [0.987, -2.110, 1.558], atol=2e-3)
+
+
+def test_task_phi_and_jacobian_match_numpy(robot):
+    T = 3
+    prob = Problem(arm.ArmKinematicModel.from_robot(robot), robot.config.named_states["thesis_start"], T)
+    tank = TankCollision(robot, arm.TANK_LO, arm.TANK_HI, 0.4, segments=[3, 5, robot.chain.getNrOfSegments() - 1])
+    tasks = [EndEffectorPosition(robot), JointLimits(robot.lower, robot.upper, 0.2), tank,
+             state_select(robot.n, [0, 4, 8])]
+    for t in tasks:
+        prob.add(t, np.zeros(t.dim), 1.0)
+    core, why = compiled.build_core(prob, AICO(prob).opt)
+    assert core is not None, why
+    rng = np.random.default_rng(5)
+    active = np.zeros(len(tasks), bool)
+    for _ in range(40):
+        q = rng.uniform(robot.lower - 0.1, robot.upper + 0.1)
+        for i, task in enumerate(tasks):
+            phi, J = task(q)
+            pc, Jc = core.task(i, q, 0)
+            np.testing.assert_allclose(pc, phi, atol=1e-11, err_msg=task.name)
+            np.testing.assert_allclose(Jc, J, atol=1e-11, err_msg=task.name)
+            active[i] |= bool(np.any(phi != 0))
+    assert active.all(), active  # every task contributed on some draw (the test exercises them)
+
+
+def test_circle_task_matches_numpy():
+    task = CircleCollision([[0.0, 0.0], [3.0, 1.0]], [1.0, 0.5], 2.0)
+    prob = Problem(UnicycleModel(), np.zeros(4), 2).add(task, [0.0], 1.0)
+    core, why = compiled.build_core(prob, AICO(prob).opt)
+    assert core is not None, why
+    rng = np.random.default_rng(6)
+    for _ in range(50):
+        x = np.r_[rng.uniform(-3, 6, 2), rng.uniform(-3, 3, 2)]
+        phi, J = task(x)
+        pc, Jc = core.task(0, x, 0)
+        np.testing.assert_allclose(pc, phi, atol=1e-12)
+        np.testing.assert_allclose(Jc, J, atol=1e-12)
+
+
+@pytest.mark.parametrize("seed,identity,Q", [(0, False, 0.01), (2, True, 0.0), (3, False, 1.0), (4, False, 0.1)])
+def test_lq_exactness_problems(seed, identity, Q):
+    prob = random_problem(seed, Q=Q, identity=identity)
+    rc, _ = assert_same(prob, cost_tol=1e-12, x_tol=1e-10)
+    nv = naive_solve(prob, cost_tol=1e-12, x_tol=1e-10)
+    assert rel_diff(rc.trajectory, nv.trajectory) < 1e-6
+
+
+@pytest.mark.parametrize("name", ["exp1", "exp2"])
+def test_arm_reach_experiments(robot, name):
+    prob, res = getattr(d, name)(robot)
+    assert res.solver_backend == "compiled"
+    assert_same(prob, **d.ARM_OPTIONS)
+
+
+@pytest.mark.parametrize("shape", ["sinusoid", "ellipse"])
+def test_arm_tracking_experiments(robot, shape):
+    prob, res, _ = d.arm_track(robot, shape)
+    assert_same(prob, **d.ARM_OPTIONS)
+
+
+def test_arm_exp1_matches_naive(robot):
+    goal = robot.config.goal_position
+    rc = AICO(arm.reach_problem(robot, goal, T=d.ARM_T, h=d.ARM_H), backend="compiled", **d.ARM_OPTIONS).solve()
+    nv = naive_solve(arm.reach_problem(robot, goal, T=d.ARM_T, h=d.ARM_H, batched=False), **d.ARM_OPTIONS)
+    assert rc.sweeps == nv.sweeps
+    assert rel_diff(rc.trajectory, nv.trajectory) < 1e-6
+
+
+def test_arm_random_goals(robot):
+    for goal in random_goals(robot, 6):
+        assert_same(arm.reach_problem(robot, goal, T=d.ARM_T, h=d.ARM_H), **d.ARM_OPTIONS)
+
+
+def test_arm_tank_task(robot):
+    goal = random_goals(robot, 1, seed=4)[0]
+    assert_same(arm.reach_problem(robot, goal, T=60, h=d.ARM_H, tank_eps=0.3), **d.ARM_OPTIONS)
+
+
+@pytest.mark.parametrize("case", ["exp7", "exp8", "one", "three", "fig42", "exp10", "exp11"])
+def test_unicycle_experiments(run, case):
+    if case in ("exp7", "exp8", "fig42"):
+        prob, _ = getattr(d, case)()
+    elif case == "exp10":
+        prob, _ = d.exp10(2.0, 0.0)
+    elif case == "exp11":
+        prob, _, _ = d.exp11(run("fig42")[1].trajectory)
+    else:
+        prob, _ = d.exp9(case)
+    assert_same(prob, **d.UNI_OPTIONS)
+
+
+def test_unicycle_over_constrained_is_chaotic_on_both_paths():
+    """The over-constrained field has no solution: the sweeps never settle and round-off decides the outcome
+    (the numpy path itself moves by metres when x0 moves by 1e-14 relative), so the paths agree on the
+    status and the sweep count, not on the trajectory."""
+    import copy
+    prob, _ = d.exp9("over_constrained")
+    opts = dict(d.UNI_OPTIONS, max_sweeps=d.OVER_CONSTRAINED_SWEEPS)
+    rc, rn = both(prob, **opts)
+    nudged = copy.copy(prob)
+    nudged.x0 = prob.x0 * (1 + 1e-14)
+    rp = AICO(nudged, backend="numpy", **opts).solve()
+    assert np.max(np.abs(rp.trajectory - rn.trajectory)) > 1.0  # the oracle is not reproducible here
+    assert rc.status == rn.status == "not_converged"
+    assert rc.sweeps == rn.sweeps == d.OVER_CONSTRAINED_SWEEPS
+    assert rc.violations["collision"] > 0 and rn.violations["collision"] > 0
+
+
+def test_warm_start_after_shift(robot):
+    """A receding-horizon step: the previous plan shifted by one step, same result on both paths, 1-3 sweeps."""
+    goal = robot.config.goal_position
+    prob = arm.reach_problem(robot, goal, T=d.ARM_T, h=d.ARM_H)
+    X = AICO(prob, **d.ARM_OPTIONS).solve().trajectory
+    init = np.vstack([X[1:], X[-1:]])
+    shifted = arm.reach_problem(robot, goal, T=d.ARM_T, h=d.ARM_H, q0=X[1])
+    rc, _ = assert_same(shifted, init, **d.ARM_OPTIONS)
+    assert 1 <= rc.sweeps <= 3, rc.sweeps
+    assert np.linalg.norm(robot.fk(rc.trajectory[-1]) - goal) < 5e-3
+
+
+def test_generic_model_falls_back_to_numpy():
+    model = GenericModel(lambda x, u: u, 2, 2, 0.1)
+    prob = Problem(model, [0.0, 0.0], 10).add(state_select(2, [0, 1]), [1.0, 1.0], 10.0)
+    core, why = compiled.build_core(prob, AICO(prob).opt)
+    assert core is None and "GenericModel" in why
+    res = AICO(prob).solve()
+    assert res.solver_backend == "numpy" and res.converged
+    with pytest.raises(ValueError, match="GenericModel"):
+        AICO(prob, backend="compiled").solve()
+
+
+def test_time_budget_stops_inside_a_sweep(robot):
+    prob = arm.reach_problem(robot, robot.config.goal_position, T=d.ARM_T, h=d.ARM_H)
+    res = AICO(prob, backend="compiled", time_budget=1e-5, **d.ARM_OPTIONS).solve()
+    assert res.status == "not_converged" and "time budget" in res.reason
