@@ -52,7 +52,7 @@ def velocity_violation(model, X):
 
 
 def reach_problem(robot, goal, T=T_DEFAULT, h=H_STEP_DEFAULT, H=None, rho_path=1e-3, rho_final=1e3, q0=None,
-                  Q=None, batched=True, joint_limit_precision=1e4, tank_eps=None):
+                  Q=None, batched=True, joint_limit_precision=1e5, tank_eps=None):
     """Target reaching (5.1.3 a/b): y*_t = goal, rho = rho_path for t < T and rho_final at T."""
     prob, ee = _common(robot, q0, T, h, H, Q, batched, joint_limit_precision, tank_eps)
     prob.add(ee, np.asarray(goal, float), reach_precision(T, rho_path, rho_final))

@@ -22,10 +22,22 @@ forward message and belief at T are refreshed from the final x_hat_{T-1} (so the
 returned trajectory is consistent), and with bounded controls x_hat_T follows b_T in the backward
 sweep too (the active set of step T-1 reads it).
 
-Stopping rules, checked after every sweep: converged when the relative cost change is below
-``cost_tol`` and the largest change of the trajectory below ``x_tol`` (after ``min_sweeps``); not
-converged when the sweep budget or the time budget runs out, or on a numerical failure. A stationary
-trajectory that violates a hard constraint of the problem is also reported as not converged.
+Stopping rules, checked after every sweep (after ``min_sweeps``): converged when the relative cost
+change is below ``cost_tol`` and the largest change of the trajectory below ``x_tol``, or when the
+relative cost change has stayed below ``cost_tol`` for ``flat_sweeps`` sweeps in a row (a flat cost:
+the trajectory may still drift along a direction the cost does not see, e.g. the arm's redundancy,
+but no sweep improves it); not converged when the sweep budget or the time budget runs out, or on a
+numerical failure. A stationary trajectory that violates a hard constraint of the problem, or whose
+belief lies more than ``bound_tol`` outside the state bounds (so the final clamp would move the plan),
+is also reported as not converged, with the reason.
+
+State bounds (joint limits) and clamping: x_hat is projected onto the bounds before the tasks are
+evaluated, and the joint-limit task (task.JointLimits) is active on a component that is at or beyond
+its bound, so at a clamped point it pulls b_t onto the bound with its precision kappa: the active-set
+form of constrained AICO's prior (3.2.1-3.2.2) applied to states through the task message (3.1.53-
+3.1.54). A component whose unconstrained optimum lies inside is pulled to just inside and released.
+The belief then rides the bound to within (task force) / kappa, and the clamp of the result is a
+projection by that much (reported as the violation ``raw_state_bounds``).
 If the cost of a sweep rises above the best so far, alpha is halved (down to ``alpha_min``); the
 result is the best trajectory seen, so a warm start can never end with a higher cost than it began.
 """
@@ -52,6 +64,8 @@ class Options:
     adaptive_damping: bool = True
     alpha_min: float = 1.0 / 128
     clamp: bool = True            #: clamp x_hat and the result to the model's state bounds
+    flat_sweeps: int = 3          #: converged after this many sweeps in a row with relative cost change < cost_tol
+    bound_tol: float = 1e-4       #: largest excess of the belief over the state bounds of a converged solve
 
 
 class AICO:
@@ -285,7 +299,7 @@ class AICO:
             alphas.append(self.alpha)
             best = self._snapshot(c0)
         prev_b = self.b.copy()
-        sweeps = 0
+        sweeps = flat = 0
         try:
             while True:
                 self._forward_sweep(cold=(sweeps == 0 and not warm))
@@ -307,9 +321,15 @@ class AICO:
                     best["sweep"] = sweeps
                 elif opt.adaptive_damping and c > best["cost"] * (1 + 1e-9):
                     self.alpha = max(self.alpha * 0.5, opt.alpha_min)
+                flat = flat + 1 if rel < opt.cost_tol else 0
                 if sweeps >= opt.min_sweeps and rel < opt.cost_tol and dx < opt.x_tol:
                     status = "converged"
                     reason = f"relative cost change {rel:.2g} < {opt.cost_tol:g} and trajectory change {dx:.2g}"
+                    break
+                if sweeps >= opt.min_sweeps and flat >= opt.flat_sweeps:
+                    status = "converged"
+                    reason = (f"cost flat: relative cost change < {opt.cost_tol:g} for {flat} sweeps "
+                              f"(last {rel:.2g}; trajectory change {dx:.2g})")
                     break
                 if sweeps >= opt.max_sweeps:
                     reason = (f"sweep budget {opt.max_sweeps} exhausted: relative cost change {rel:.2g}, "
@@ -344,11 +364,14 @@ class AICO:
             viol["state_bounds"] = float(max(0.0, np.max(X - m.upper), np.max(m.lower - X)))
         viol.update(P.violations(X))
         if status == "converged":
-            bad = [c for c in P.constraints if c.hard and viol[c.name] > c.tol]
+            bad = [f"{c.name} ({viol[c.name]:.3g} > {c.tol:g})" for c in P.constraints
+                   if c.hard and viol[c.name] > c.tol]
+            if viol.get("raw_state_bounds", 0.0) > self.opt.bound_tol:
+                bad.append(f"state bounds (the belief exceeds them by {viol['raw_state_bounds']:.3g} > "
+                           f"{self.opt.bound_tol:g}; the clamp moves the plan)")
             if bad:
                 status = "not_converged"
-                reason = "stationary but violates " + ", ".join(
-                    f"{c.name} ({viol[c.name]:.3g} > {c.tol:g})" for c in bad)
+                reason = "stationary but violates " + ", ".join(bad)
         Bprec = best["Sinv"] + best["Vinv"] + best["R"]
         eye = np.eye(self.n)
         cov = np.full_like(Bprec, np.nan)

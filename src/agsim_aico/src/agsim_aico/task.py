@@ -48,9 +48,13 @@ def state_select(n, indices, name="state"):
 
 
 class JointLimits(Task):
-    """Joint limits as a task cost: phi_j = q_j - (upper_j - m) above, q_j - (lower_j + m) below, else 0.
+    """Joint limits as a task cost: phi_j = q_j - (upper_j - m) at or above, q_j - (lower_j + m) at or below, else 0.
 
-    Target 0; ``margin`` m starts the penalty inside the limits. The solver also clamps x_hat.
+    Target 0; ``margin`` m starts the penalty inside the limits. The solver projects x_hat onto the
+    limits, so a component that the belief pushes beyond its limit sits exactly on it: the task is
+    active there too (>=, not >), and its message r = rho * bound, R = rho e_j e_j^T (3.1.53-3.1.54)
+    holds b_t on the bound instead of vanishing. (Counting only strict excess, the message at a
+    clamped point is zero: the limit never acts, and the clamp of the result moves the plan.)
     """
 
     name = "joint_limits"
@@ -62,11 +66,11 @@ class JointLimits(Task):
 
     def active(self, X, ts):
         Xt = X[ts]
-        return bool((Xt > self.hi).any() or (Xt < self.lo).any())
+        return bool((Xt >= self.hi).any() or (Xt <= self.lo).any())
 
     def evaluate(self, X, ts):
         Xt = X[ts]
-        over, under = Xt > self.hi, Xt < self.lo
+        over, under = Xt >= self.hi, Xt <= self.lo
         phi = np.where(over, Xt - self.hi, 0.0) + np.where(under, Xt - self.lo, 0.0)
         J = np.zeros((len(ts), self.dim, X.shape[1]))
         idx = np.arange(self.dim)
