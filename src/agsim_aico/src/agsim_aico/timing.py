@@ -1,12 +1,25 @@
-"""Time an AICO state trajectory for execution: start and end at rest within acceleration limits.
+"""Time an AICO state trajectory for execution: start and end at rest, every spline within the limits.
 
 AICO's kinematic plans (q_{t+1} = q_t + h u_t) move at full speed from the first step to the last:
 a controller cannot follow a velocity step. ``retime`` keeps every waypoint and the cruise timing
 (one step per h) and adds a ramp of the path speed at both ends: s(t) accelerates from 0 to 1/h
 steps per second at the largest rate that keeps every joint within its acceleration limit, and
 decelerates the same way at the end. The plan gets longer by the ramp time 1/(h alpha).
+
+What the controller executes is the quintic spline through (t, X, V, A) (agsim_sim.trajectory, the
+JTC's QuinticSplineSegment). ``retime`` checks that spline exactly (agsim_sim.trajectory.segment_extrema:
+the real roots of its derivatives), not only at the waypoints:
+- position: on a segment where a joint's spline leaves [lower, upper], that joint's velocity and
+  acceleration are set to 0 at both of the segment's waypoints; a quintic with zero end velocities and
+  accelerations is monotone between its end points, so it stays within the limits that hold them
+  (repeated until no segment leaves them: by construction);
+- velocity and acceleration: the ramp margin shrinks until the exact spline peaks are within the
+  limits, and a last uniform time scaling by k (V / k, A / k^2; the same path) makes them so by
+  construction.
 """
 import numpy as np
+
+from agsim_sim.trajectory import segment_extrema, spline_coefficients
 
 
 def _ds(X):
@@ -14,46 +27,90 @@ def _ds(X):
     return np.gradient(X, axis=0), np.gradient(np.gradient(X, axis=0), axis=0)
 
 
-def spline_peaks(t, X, V, A, samples=16):
+def spline_coefficient_array(t, X, V, A):
+    """(K, n, 6) coefficients and (K,) durations of the quintic splines through (t, X, V, A)."""
+    dt = np.diff(t)
+    C = np.array([spline_coefficients(dt[k], X[k], X[k + 1], V[k], V[k + 1], A[k], A[k + 1])
+                  for k in range(len(dt))])
+    return C, dt
+
+
+def spline_extrema(t, X, V, A):
+    """Exact extrema of the quintic splines through (t, X, V, A) per segment: (pos_min, pos_max) (K, n),
+    and the per-joint peaks |velocity| (n,), |acceleration| (n,) over the whole plan."""
+    X = np.asarray(X, float)
+    if len(t) < 2:
+        z = np.zeros(X.shape[1])
+        return X[:0], X[:0], z, z.copy()
+    C, dt = spline_coefficient_array(t, X, V, A)
+    pmin, pmax = segment_extrema(C, dt, 0)
+    vmin, vmax = segment_extrema(C, dt, 1)
+    amin, amax = segment_extrema(C, dt, 2)
+    return pmin, pmax, np.maximum(-vmin, vmax).max(0), np.maximum(-amin, amax).max(0)
+
+
+def spline_peaks(t, X, V, A, samples=None):
     """Largest |velocity| and |acceleration| per joint of the quintic splines through (t, X, V, A), the
-    interpolation a trajectory controller uses when positions, velocities and accelerations are given."""
-    T = np.diff(t)[:, None]
-    p0, p1, v0, v1, a0, a1 = X[:-1], X[1:], V[:-1], V[1:], A[:-1], A[1:]
-    d = p1 - p0
-    c3 = (20 * d - (8 * v1 + 12 * v0) * T - (3 * a0 - a1) * T ** 2) / (2 * T ** 3)
-    c4 = (-30 * d + (14 * v1 + 16 * v0) * T + (3 * a0 - 2 * a1) * T ** 2) / (2 * T ** 4)
-    c5 = (12 * d - 6 * (v1 + v0) * T - (a0 - a1) * T ** 2) / (2 * T ** 5)
-    vpk = np.zeros(X.shape[1])
-    apk = np.zeros(X.shape[1])
-    for f in np.linspace(0.0, 1.0, samples + 1):
-        x = f * T
-        v = v0 + a0 * x + 3 * c3 * x ** 2 + 4 * c4 * x ** 3 + 5 * c5 * x ** 4
-        a = a0 + 6 * c3 * x + 12 * c4 * x ** 2 + 20 * c5 * x ** 3
-        vpk = np.maximum(vpk, np.abs(v).max(axis=0))
-        apk = np.maximum(apk, np.abs(a).max(axis=0))
-    return vpk, apk
+    interpolation a trajectory controller uses when positions, velocities and accelerations are given
+    (exact; ``samples`` is ignored, kept for callers of the sampled version)."""
+    return spline_extrema(t, X, V, A)[2:]
 
 
-def retime(X, h, acceleration_limit, velocity_limit=None, margin=0.9):
+def hold_within(t, X, V, A, lower, upper):
+    """Zero V and A of every joint at both waypoints of each segment whose spline leaves [lower, upper]
+    (the waypoints themselves must be within), until none does. Returns (V, A, segments fixed)."""
+    V, A = V.copy(), A.copy()
+    lower = np.asarray(lower, float)
+    upper = np.asarray(upper, float)
+    fixed = 0
+    for _ in range(len(X) + 1):
+        pmin, pmax, _, _ = spline_extrema(t, X, V, A)
+        bad = (pmax > upper) | (pmin < lower)
+        if not bad.any():
+            break
+        k, j = np.nonzero(bad)
+        fixed += len(k)
+        V[k, j] = A[k, j] = V[k + 1, j] = A[k + 1, j] = 0.0
+    return V, A, fixed
+
+
+def retime(X, h, acceleration_limit, velocity_limit=None, margin=0.9, lower=None, upper=None, iterations=8):
     """Times, velocities and accelerations for the waypoints X (T+1, n) of step h.
 
     The ramp rate alpha (steps/s^2) keeps |dq/ds| alpha <= margin * a_max for every joint; the cruise
-    speed 1/h is lowered if |dq/ds| / h would exceed margin * v_max. The margin shrinks until the
-    quintic splines between the points (what the controller executes) are within the limits too.
-    Returns (t, V, A).
+    speed 1/h is lowered if |dq/ds| / h would exceed margin * v_max. With ``lower``/``upper`` (the
+    waypoints must lie within them) every spline stays within these position limits (hold_within).
+    The margin shrinks until the quintic splines between the points (what the controller executes)
+    are within the velocity and acceleration limits (exact peaks), and a final uniform time scaling
+    guarantees it. Returns (t, V, A).
     """
+    X = np.asarray(X, float)
     a_lim = np.asarray(acceleration_limit, float)
     v_lim = None if velocity_limit is None else np.asarray(velocity_limit, float)
-    for _ in range(20):
+    if lower is not None:
+        lo, hi = np.asarray(lower, float), np.asarray(upper, float)
+        if np.any(X < lo) or np.any(X > hi):
+            raise ValueError("retime: waypoints outside the position limits")
+    for _ in range(iterations):
         t, V, A = _retime(X, h, a_lim, v_lim, margin)
-        vpk, apk = spline_peaks(t, np.asarray(X, float), V, A)
-        ratio = float(np.max(apk / a_lim))
-        if v_lim is not None:
-            ratio = max(ratio, float(np.max(vpk / v_lim)))
+        if lower is not None:
+            V, A, _ = hold_within(t, X, V, A, lo, hi)
+        ratio = _ratio(t, X, V, A, a_lim, v_lim)
         if ratio <= 1.0 or len(t) < 2:
-            break
+            return t, V, A
         margin /= ratio * 1.01
-    return t, V, A
+    k = max(1.0, _ratio(t, X, V, A, a_lim, v_lim, split=True)) * (1 + 1e-9)
+    return t * k, V / k, A / k ** 2
+
+
+def _ratio(t, X, V, A, a_lim, v_lim, split=False):
+    """Largest spline peak over its limit (acceleration, velocity); ``split``: the time scaling that fixes it."""
+    if len(t) < 2:
+        return 0.0
+    _, _, vpk, apk = spline_extrema(t, X, V, A)
+    ra = float(np.max(apk / a_lim))
+    rv = 0.0 if v_lim is None else float(np.max(vpk / v_lim))
+    return max(np.sqrt(ra), rv) if split else max(ra, rv)
 
 
 def _retime(X, h, acceleration_limit, velocity_limit, margin):
@@ -101,3 +158,8 @@ def _retime(X, h, acceleration_limit, velocity_limit, margin):
     A = ddq * (sd ** 2)[:, None] + dq * sdd[:, None]
     V[0] = V[-1] = 0.0
     return t, V, A
+
+
+def retime_for_robot(robot, X, h):
+    """``retime`` with the robot's acceleration, velocity and position limits (what aico_node sends)."""
+    return retime(X, h, robot.config.max_acceleration(), robot.velocity_limit, lower=robot.lower, upper=robot.upper)

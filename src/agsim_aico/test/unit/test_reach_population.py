@@ -82,3 +82,13 @@ def test_a_belief_beyond_the_bounds_is_not_converged(robot):
     res = AICO(prob, **d.ARM_OPTIONS).solve()
     assert res.violations["raw_state_bounds"] > 1e-4
     assert res.status == "not_converged" and "state bounds" in res.reason
+
+
+def test_retimed_plans_pass_the_validator(robot, solved):
+    """Every retimed plan passes agsim_sim.validate's static checks (positions on the dense spline too)."""
+    from agsim_sim.validate import validate_arrays
+    from agsim_aico.timing import retime_for_robot
+    for prob, res in solved:
+        t, V, A = retime_for_robot(robot, res.trajectory, prob.model.h)
+        rep = validate_arrays(robot.joint_names, t, res.trajectory, V, A, dynamic=False)
+        assert rep.verdict == "PASS", rep.reasons

@@ -36,3 +36,51 @@ def test_standing_still():
     X = np.zeros((5, 3))
     t, V, A = retime(X, 0.1, np.ones(3))
     assert np.allclose(t, np.arange(5) * 0.1) and not V.any() and not A.any()
+
+
+def test_segment_extrema_exact_against_dense_sampling():
+    from agsim_sim.trajectory import segment_extrema, spline_coefficients
+    rng = np.random.default_rng(3)
+    K, n = 40, 3
+    dur = rng.uniform(0.05, 2.0, K)
+    C = np.array([spline_coefficients(dur[k], *[rng.normal(size=n) for _ in range(6)]) for k in range(K)])
+    C[0, 1, 3:] = 0.0          # a cubic and a constant among the quintics (degree drops)
+    C[1, 2, 1:] = 0.0
+    for der in range(3):
+        lo, hi = segment_extrema(C, dur, der)
+        for k in range(K):
+            s = np.linspace(0.0, dur[k], 4001)
+            P = np.array([np.polyval(np.polyder(C[k, j][::-1], der), s) for j in range(n)])
+            scale = 1.0 + np.abs(P).max()
+            assert np.all(P.max(1) <= hi[k] + 1e-9 * scale) and np.all(P.min(1) >= lo[k] - 1e-9 * scale)
+            assert np.all(hi[k] - P.max(1) < 1e-4 * scale) and np.all(P.min(1) - lo[k] < 1e-4 * scale)
+
+
+def test_limit_riding_plan_splines_stay_within_position_limits():
+    """A joint that runs into its upper limit and rides it: central-difference velocities at the first
+    waypoint on the limit point outward, so the plain spline overshoots; with the limits it does not."""
+    from agsim_sim.validate import sampling
+    h, T = 0.1, 60
+    s = np.linspace(0.0, 1.0, T + 1)
+    X = np.stack([np.minimum(1.0, 2.0 * s), 0.3 * s], axis=1)       # joint 0 reaches 1.0 at s = 0.5, stays
+    lo, hi = np.array([-1.0, -1.0]), np.array([1.0, 1.0])
+    a_max, v_max = np.array([2.0, 2.0]), np.array([1.0, 1.0])
+    t0, V0, A0 = retime(X, h, a_max, v_max)
+    ts = sampling.dense_grid(t0, 0.002)
+    assert sampling.interpolate(t0, X, V0, A0, ts)[:, 0].max() > hi[0] + 1e-6   # the overshoot this prevents
+    t, V, A = retime(X, h, a_max, v_max, lower=lo, upper=hi)
+    Q = sampling.interpolate(t, X, V, A, sampling.dense_grid(t, 0.002))
+    assert Q[:, 0].max() <= hi[0] + 1e-12 and Q.min() >= lo.min()
+    vpk, apk = spline_peaks(t, X, V, A)
+    assert np.all(vpk <= v_max) and np.all(apk <= a_max)
+    assert np.allclose(V[0], 0) and np.allclose(V[-1], 0)
+
+
+def test_tight_limits_are_met_by_time_scaling():
+    h, T = 0.1, 30
+    s = np.linspace(0.0, 1.0, T + 1)
+    X = np.stack([np.sin(6 * np.pi * s), s], axis=1)                # fast oscillation, low limits
+    a_max, v_max = np.array([0.5, 0.5]), np.array([0.3, 0.3])
+    t, V, A = retime(X, h, a_max, v_max)
+    vpk, apk = spline_peaks(t, X, V, A)
+    assert np.all(vpk <= v_max) and np.all(apk <= a_max)

@@ -299,3 +299,43 @@ def build(current, now, perm_points, stamp, tag=None):
     for (ta, pa, va, aa), (tb, pb, vb, ab) in zip(keep[:-1], keep[1:]):
         segments.append(Segment.between(start + ta, (pa, va, aa), start + tb, (pb, vb, ab), tag))
     return Trajectory(segments), bridge_time, start + keep[-1][0], dropped
+
+
+# ---- exact extrema of spline segments (agsim_aico.timing; owned by the agsim_aico helper) ----------
+def segment_extrema(coefs, durations, derivative=0):
+    """Exact (min, max) over each segment of the ``derivative``-th derivative (0 position, 1 velocity,
+    2 acceleration) of the polynomials ``coefs`` (K, n, 6) (spline_coefficients of K segments) over
+    [0, durations[k]]: the endpoints and the real roots inside of the next derivative (eigenvalues of
+    its companion matrix, in the normalised time s = t / T). Returns two (K, n) arrays."""
+    C = np.asarray(coefs, float)
+    T = np.asarray(durations, float).reshape(-1, 1, 1)
+    K, n, _ = C.shape
+    c = C * T ** np.arange(6)                      # coefficients in s = t / T, s in [0, 1]
+    for _ in range(derivative):
+        c = c[..., 1:] * np.arange(1, c.shape[-1])
+    scale = T[..., 0] ** -derivative
+    d = c[..., 1:] * np.arange(1, c.shape[-1])     # derivative of the polynomial whose extrema we want
+    cand = [np.zeros((K, n)), np.ones((K, n))]
+    deg = d.shape[-1] - 1
+    if deg >= 1:
+        big = np.max(np.abs(d), axis=-1)
+        lead = d[..., -1].copy()
+        tiny = np.abs(lead) < 1e-12 * big          # degree drop: a tiny leading term puts a root far outside
+        lead[tiny] = np.where(lead[tiny] < 0, -1.0, 1.0) * 1e-12 * np.maximum(big[tiny], 1e-300)
+        comp = np.zeros((K, n, deg, deg))
+        comp[..., 1:, :-1] = np.eye(deg - 1) if deg > 1 else 0.0
+        live = big > 0
+        comp[..., :, -1] = -d[..., :deg] / np.where(live, lead, 1.0)[..., None]
+        roots = np.zeros((K, n, deg), complex)
+        if live.any():
+            roots[live] = np.linalg.eigvals(comp[live])
+        ok = live[..., None] & (np.abs(roots.imag) < 1e-9) & (roots.real > 0.0) & (roots.real < 1.0)
+        for i in range(deg):
+            cand.append(np.where(ok[..., i], roots[..., i].real, 0.0))
+    S = np.stack(cand, -1)                         # (K, n, m) candidate s
+    vals = np.zeros(S.shape)
+    for k in range(c.shape[-1] - 1, -1, -1):        # Horner
+        vals = vals * S + c[..., k:k + 1]
+    vals = vals * scale[..., None]
+    return vals.min(-1), vals.max(-1)
+# ---- end of the exact-extrema block -------------------------------------------------------------
