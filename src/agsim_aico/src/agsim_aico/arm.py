@@ -1,5 +1,9 @@
 """Arm-gantry planning problems of Ch. V (Sec. 5.1): target reaching and reference tracking.
 
+Two forms: ``reach_problem`` / ``tracking_problem`` take the thesis' per-step weights (H and rho per
+time step: the reproductions of Ch. V use these); ``reach`` / ``track`` take physical units (per
+second, per metre), so the horizon's resolution h does not change the plan (the user-facing form).
+
 Default horizon T = 100 steps of h = 0.1 s (10 s): the thesis gives neither; with these the plan of
 experiment 1 (1.5 m of gantry travel) stays well inside the 1 m/s gantry velocity limit, and the
 terminal error at rho_T = 1e3 is 1.6 mm (6 mm at h = 0.05 s; see experiments.definitions).
@@ -57,6 +61,55 @@ def reach_problem(robot, goal, T=T_DEFAULT, h=H_STEP_DEFAULT, H=None, rho_path=1
     prob, ee = _common(robot, q0, T, h, H, Q, batched, joint_limit_precision, tank_eps)
     prob.add(ee, np.asarray(goal, float), reach_precision(T, rho_path, rho_final))
     return prob
+
+
+#: physical-unit weights of the user-facing builders (reach, track), equal to the thesis' per-step
+#: numbers at h = 0.1 s: control cost int u^T H u dt with H = CONTROL_WEIGHT I (s; per-step H = h H),
+#: path precision int rho |y - y*|^2 dt (1/(m^2 s); per-step rho = h rho), tracking likewise.
+CONTROL_WEIGHT = 10.0
+PATH_WEIGHT = 1e-2
+TRACKING_WEIGHT = 1e5
+#: terminal precision of ``reach`` (1/m^2): 100x the thesis' 1e3, so that a far goal ends well inside a
+#: 5 mm tolerance (the terminal error is the control cost's pull divided by it)
+GOAL_WEIGHT = 1e5
+
+
+def _steps(duration, h):
+    if not (np.isfinite(duration) and np.isfinite(h) and duration > 0 and h > 0):
+        raise ValueError(f"duration and h must be finite and > 0, got {duration}, {h}")
+    T = int(round(duration / h))
+    if T < 1 or abs(T * h - duration) > 1e-6 * max(1.0, duration):
+        raise ValueError(f"duration {duration} s must be a whole number (>= 1) of steps h = {h} s")
+    return T
+
+
+def physical_weights(h, H=None, path_weight=PATH_WEIGHT):
+    """Per-step (H, rho_path) of physical weights: a sum over steps of h times the integrand."""
+    Hp = CONTROL_WEIGHT * np.eye(9) if H is None else np.asarray(H, float)
+    return h * Hp, h * float(path_weight)
+
+
+def reach(robot, goal, duration=T_DEFAULT * H_STEP_DEFAULT, h=H_STEP_DEFAULT, H=None, path_weight=PATH_WEIGHT,
+          goal_weight=GOAL_WEIGHT, q0=None, **kw):
+    """Target reaching with costs in physical units (the user-facing builder; aico_node's):
+
+        C = int_0^D [u^T H u + path_weight |fk(q) - goal|^2] dt + goal_weight |fk(q_D) - goal|^2
+
+    H (s, default CONTROL_WEIGHT I) weighs joint speeds u (m/s, rad/s), path_weight is per second and
+    per m^2, goal_weight per m^2. The horizon is ``duration`` (s) in steps of ``h``: h sets the
+    resolution, not the answer. (``reach_problem`` keeps the thesis' per-step form: its H and rho are
+    per step, so the same motion at a finer h weighs the control more and ends farther from the goal.)
+    """
+    T = _steps(duration, h)
+    Hs, rho_path = physical_weights(h, H, path_weight)
+    return reach_problem(robot, goal, T=T, h=h, H=Hs, rho_path=rho_path, rho_final=goal_weight, q0=q0, **kw)
+
+
+def track(robot, reference, h=H_STEP_DEFAULT, H=None, weight=TRACKING_WEIGHT, q0=None, **kw):
+    """Reference tracking with costs in physical units: int u^T H u + weight |fk(q) - ref(t)|^2 dt,
+    ``reference`` (T+1, 3) sampled every h (see ``reach``; ``tracking_problem`` is the per-step form)."""
+    Hs, rho = physical_weights(h, H, weight)
+    return tracking_problem(robot, reference, h=h, H=Hs, rho=rho, q0=q0, **kw)
 
 
 def tracking_problem(robot, reference, h=H_STEP_DEFAULT, H=None, rho=1e4, q0=None, Q=None, batched=True,

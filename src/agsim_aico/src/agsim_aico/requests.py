@@ -44,3 +44,48 @@ def joint_start_error(robot, q):
         bad = [robot.joint_names[i] for i in np.where((q < robot.lower - 1e-6) | (q > robot.upper + 1e-6))[0]]
         return f"start: joints {bad} outside their limits"
     return None
+
+
+#: default reach tolerance (m) of the planner and aico_node (~reach_tolerance)
+REACH_TOLERANCE = 5e-3
+
+
+def judge_plan(robot, result, goal, times, X, V=None, A=None, tolerance=REACH_TOLERANCE, validate=True,
+               obstacles=(), clearance=0.0):
+    """The node's decision on a plan: (success, status, message, checks).
+
+    success iff the planned end effector ends within ``tolerance`` of ``goal`` (None: not checked,
+    e.g. tracking) and every limit is respected: the solver's hard constraints and velocity limit,
+    and (``validate``) agsim_sim.validate's static checks of the timed plan (positions on the dense
+    spline, velocities, accelerations, torques, collisions with the tank and ``obstacles``).
+    status: 'not_reached' (with the distance), 'velocity_limit_violated', 'limit_violated',
+    'not_converged' with reason 'collision', or else the solver's own status ('converged' /
+    'not_converged', its reason in the message).
+    """
+    checks = {}
+    msg = result.reason
+    viol = {k: v for k, v in result.violations.items() if v > 0 and not k.startswith("raw")}
+    if viol:
+        msg += f"; violations {viol}"
+    if goal is not None:
+        e = float(np.linalg.norm(np.asarray(robot.fk(X[-1])) - np.asarray(goal, float)))
+        checks["final_ee_error"] = e
+        if not np.isfinite(e) or e > tolerance:
+            return False, "not_reached", (f"planned end effector ends {e:.4f} m from the goal (tolerance "
+                                          f"{tolerance:g} m); " + msg), checks
+    if viol.get("velocity_limit", 0.0) > 0:
+        return False, "velocity_limit_violated", (f"plan exceeds a joint velocity limit by "
+                                                  f"{viol['velocity_limit']:.3f} (m or rad)/s: increase the "
+                                                  f"duration; " + msg), checks
+    if viol.get("collision", 0.0) > 0:
+        return False, "not_converged", "collision: " + msg, checks
+    if validate:
+        from agsim_sim.validate import validate_arrays
+        rep = validate_arrays(robot.joint_names, times, X, V, A, dynamic=False, obstacles=list(obstacles),
+                              clearance=clearance)
+        checks["validator"] = rep.verdict
+        if rep.verdict != "PASS":
+            reasons = "; ".join(rep.reasons[:3])
+            status = "not_converged" if any(r.startswith("collision") for r in rep.reasons) else "limit_violated"
+            return False, status, f"validator {rep.verdict}: {reasons}; " + msg, checks
+    return True, result.status, msg, checks

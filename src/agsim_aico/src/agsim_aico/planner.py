@@ -1,0 +1,115 @@
+"""Reach planning as aico_node offers it, ROS-free: solve, restart from IK seeds when the cold start
+ends in a local minimum, retime, and judge the plan (success = reached within tolerance and every
+limit respected).
+
+>>> plan = plan_reach(robot, goal)                 # physical-unit costs (arm.reach)
+>>> plan.success, plan.status, plan.message, plan.final_ee_error
+>>> plan.times, plan.positions, plan.velocities, plan.accelerations   # the JointTrajectory to send
+
+Restarts: AICO is a local method. From the thesis start (joint_s on its upper limit) a goal low in the
+tank can need joint_s on the other side, and the cold solve settles with the limit blocking it. Then
+AICO is warm-started from straight joint-space paths to inverse-kinematics solutions of the goal
+(damped least squares projected onto the limits, from fixed seeds), like a sampling planner's seed,
+and the best plan that reaches is kept.
+"""
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from agsim_aico import arm
+from agsim_aico.requests import REACH_TOLERANCE, judge_plan
+from agsim_aico.solver import AICO
+from agsim_aico.timing import retime_for_robot
+
+#: solver options of the user-facing planner (the thesis reproductions' ARM_OPTIONS)
+OPTIONS = dict(alpha=0.8, cost_tol=1e-4, x_tol=1e-3)
+RESTARTS = 8
+IK_SEED = 0
+
+
+@dataclass
+class ReachPlan:
+    """A judged plan: ``success`` iff reached within ``tolerance`` and every limit respected."""
+
+    success: bool
+    status: str
+    message: str
+    final_ee_error: float
+    result: object = None
+    times: np.ndarray = None
+    positions: np.ndarray = None
+    velocities: np.ndarray = None
+    accelerations: np.ndarray = None
+    attempts: int = 0
+    sweeps: int = 0                 # over all attempts
+    solve_time: float = 0.0         # s, over all attempts, retiming and checks included
+    checks: dict = field(default_factory=dict)
+
+
+def ik(robot, goal, q_seed, iterations=100, damping=1e-2, tol=1e-5):
+    """Position IK by damped least squares, each step projected onto the joint limits; (q, error)."""
+    q = np.clip(np.asarray(q_seed, float), robot.lower, robot.upper)
+    goal = np.asarray(goal, float)
+    err = np.inf
+    for _ in range(iterations):
+        e = goal - np.asarray(robot.fk(q))
+        err = float(np.linalg.norm(e))
+        if err < tol:
+            break
+        J = np.asarray(robot.jacobian(q))
+        dq = J.T @ np.linalg.solve(J @ J.T + damping ** 2 * np.eye(3), e)
+        q = np.clip(q + dq, robot.lower, robot.upper)
+    return q, float(np.linalg.norm(goal - np.asarray(robot.fk(q))))
+
+
+def ik_seeds(robot, goal, q0, count, seed=IK_SEED):
+    """Up to ``count`` IK solutions of ``goal`` (within 1 mm) from q0 and from fixed random seeds, nearest first."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for k in range(4 * count):
+        start = q0 if k == 0 else rng.uniform(robot.lower, robot.upper)
+        q, e = ik(robot, goal, start)
+        if e < 1e-3:
+            out.append(q)
+        if len(out) >= count:
+            break
+    return sorted(out, key=lambda q: float(np.linalg.norm(q - q0)))
+
+
+def plan_reach(robot, goal, q0=None, duration=arm.T_DEFAULT * arm.H_STEP_DEFAULT, h=arm.H_STEP_DEFAULT, H=None,
+               path_weight=arm.PATH_WEIGHT, goal_weight=arm.GOAL_WEIGHT, tolerance=REACH_TOLERANCE,
+               time_budget=None, restarts=RESTARTS, validate=True, problem=None, **options):
+    """Plan a reach (``arm.reach``, or a given ``problem``), restart from IK seeds if needed, retime, judge."""
+    t0 = time.perf_counter()
+    goal = np.asarray(goal, float)
+    prob = problem or arm.reach(robot, goal, duration, h, H=H, path_weight=path_weight, goal_weight=goal_weight,
+                                q0=q0)
+    opts = {**OPTIONS, **options}
+
+    def remaining():
+        return None if time_budget is None else max(1e-3, time_budget - (time.perf_counter() - t0))
+
+    def err(res):
+        return float(np.linalg.norm(np.asarray(robot.fk(res.trajectory[-1])) - goal))
+
+    res = AICO(prob, **opts, time_budget=remaining()).solve()
+    best, attempts, sweeps = res, 1, res.sweeps
+    if err(res) > tolerance or not res.converged:
+        for q in ik_seeds(robot, goal, prob.x0, restarts):
+            if time_budget is not None and time.perf_counter() - t0 > time_budget:
+                break
+            init = np.linspace(prob.x0, q, prob.T + 1)
+            r = AICO(prob, **opts, time_budget=remaining()).solve(init)
+            attempts, sweeps = attempts + 1, sweeps + r.sweeps
+            if (err(r) <= tolerance, r.converged, -r.cost) > (err(best) <= tolerance, best.converged, -best.cost):
+                best = r
+            if err(best) <= tolerance and best.converged:
+                break
+    X = best.trajectory
+    t, V, A = retime_for_robot(robot, X, prob.model.h)
+    success, status, message, checks = judge_plan(robot, best, goal, t, X, V, A, tolerance, validate=validate)
+    if attempts > 1:
+        message += f"; {attempts} attempts (cold start, then warm starts from IK seeds)"
+    return ReachPlan(success, status, message, err(best), best, t, X, V, A, attempts, sweeps,
+                     time.perf_counter() - t0, checks)

@@ -1,0 +1,52 @@
+"""Physical-unit costs (the resolution does not change the answer) and the node's decisions (planner)."""
+import numpy as np
+import pytest
+
+from agsim_aico import AICO, arm, population
+from agsim_aico.experiments import definitions as d
+from agsim_aico.planner import plan_reach
+from agsim_aico.requests import REACH_TOLERANCE
+
+
+def final_error(robot, prob, goal):
+    res = AICO(prob, **d.ARM_OPTIONS).solve()
+    return np.linalg.norm(robot.fk(res.trajectory[-1]) - goal)
+
+
+def test_physical_units_resolution_does_not_change_the_answer(robot):
+    g = robot.config.goal_position
+    per_step = [final_error(robot, arm.reach_problem(robot, g, T=T, h=10.0 / T), g) for T in (50, 200)]
+    physical = [final_error(robot, arm.reach(robot, g, 10.0, 10.0 / T, goal_weight=1e3), g) for T in (50, 200)]
+    assert per_step[1] / per_step[0] == pytest.approx(4.0, rel=0.05)     # per step: the error grows with 1/h
+    assert physical[1] / physical[0] == pytest.approx(1.0, abs=0.02)     # per second: it does not
+    assert physical[0] == pytest.approx(per_step[0] * 2, rel=0.02)       # equal to the thesis' form at h = 0.1
+    with pytest.raises(ValueError):
+        arm.reach(robot, g, 10.0, 0.3)                                   # not a whole number of steps
+
+
+def test_physical_tracking_equals_per_step_at_h_01(robot):
+    p0 = robot.fk(robot.config.named_states["thesis_start"])
+    ref = arm.sinusoid_reference(p0, 20)
+    a, b = arm.track(robot, ref, h=0.1), arm.tracking_problem(robot, ref, h=0.1)
+    X = np.linspace(a.x0, a.x0 + 0.1, 21)
+    assert a.cost(X)[0] == pytest.approx(b.cost(X)[0], rel=1e-12)
+
+
+def test_plan_reach_deep_goal_restarts_and_succeeds(robot):
+    """A goal below the rim that the cold start misses (joint_s blocked on its limit): reached via an IK seed."""
+    goals, _ = population.goals(robot, 11, 6, box=population.BOX_DEEP, z_below=(population.TANK_RIM_Z, 1.0))
+    g = goals[5]
+    cold = AICO(arm.reach(robot, g), **d.ARM_OPTIONS).solve()
+    assert np.linalg.norm(robot.fk(cold.trajectory[-1]) - g) > 0.05
+    plan = plan_reach(robot, g)
+    assert plan.success and plan.status == "converged", plan.message
+    assert plan.attempts > 1 and plan.final_ee_error < REACH_TOLERANCE
+    assert plan.checks["validator"] == "PASS"
+    assert np.all(np.diff(plan.times) > 0) and np.allclose(plan.velocities[[0, -1]], 0.0)
+
+
+def test_goal_not_reached_is_never_success(robot):
+    """Beyond the gantry's travel (reachability passes: the arm's sphere reaches it, the limits do not)."""
+    plan = plan_reach(robot, np.array([4.4, -2.11, 1.55]), restarts=2, validate=False)
+    assert not plan.success and plan.status == "not_reached"
+    assert f"{plan.final_ee_error:.4f} m" in plan.message and plan.final_ee_error > REACH_TOLERANCE
