@@ -64,11 +64,11 @@ def ik(robot, goal, q_seed, iterations=100, damping=1e-2, tol=1e-5):
 
 
 def ik_seeds(robot, goal, q0, count, seed=IK_SEED):
-    """Up to ``count`` IK solutions of ``goal`` (within 1 mm) from q0 and from fixed random seeds, nearest first."""
+    """Up to ``count`` IK solutions of ``goal`` (within 1 mm) from fixed random seeds, nearest to q0 first."""
     rng = np.random.default_rng(seed)
     out = []
-    for k in range(4 * count):
-        start = q0 if k == 0 else rng.uniform(robot.lower, robot.upper)
+    for _ in range(4 * count):
+        start = rng.uniform(robot.lower, robot.upper)  # not q0: its IK solution is the cold start's basin
         q, e = ik(robot, goal, start)
         if e < 1e-3:
             out.append(q)
