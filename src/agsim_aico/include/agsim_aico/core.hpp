@@ -65,6 +65,7 @@ struct Term {
   Eigen::VectorXd d;      // LINEAR offset; CIRCLES radii
   Eigen::VectorXd lo, hi; // JOINT_LIMITS bounds; TANK box
   double eps = 0.0;
+  bool inclusive = false;  // JOINT_LIMITS: active at the bound too (q >= hi, q <= lo), not only beyond it
   std::shared_ptr<Chain> chain;
   std::vector<int> points;  // TANK: segment indices
 };

@@ -96,7 +96,9 @@ def _term(core, term):
     if kind is LinearTask:
         core.add_linear(task.C, task.d, y, rho)
     elif kind is JointLimits:
-        core.add_joint_limits(task.lo, task.hi, y, rho)
+        # the numpy task's own rule at the bound (active at q = upper, or only beyond it)
+        inclusive = bool(task(np.array(task.hi, float))[1][0, 0] != 0.0)
+        core.add_joint_limits(task.lo, task.hi, inclusive, y, rho)
     elif kind is EndEffectorPosition:
         core.add_ee_position(_chain(task.robot.chain), y, rho)
     elif kind is TankCollision:

@@ -79,11 +79,12 @@ PYBIND11_MODULE(_core, m) {
              s.add_term(std::move(t));
            })
       .def("add_joint_limits",
-           [](Sweeper& s, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, const RowMat& y,
+           [](Sweeper& s, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, bool inclusive, const RowMat& y,
               const Eigen::VectorXd& rho) {
              Term t = make_term(Term::JOINT_LIMITS, static_cast<int>(lo.size()), y, rho);
              t.lo = lo;
              t.hi = hi;
+             t.inclusive = inclusive;
              s.add_term(std::move(t));
            })
       .def("add_ee_position",

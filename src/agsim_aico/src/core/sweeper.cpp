@@ -252,7 +252,8 @@ void Sweeper::task_phi(const Term& term, const double* xp, int /*t*/, Vec& phi, 
       break;
     case Term::JOINT_LIMITS:
       for (int j = 0; j < term.dim; ++j) {
-        const bool over = x(j) > term.hi(j), under = x(j) < term.lo(j);
+        const bool over = term.inclusive ? x(j) >= term.hi(j) : x(j) > term.hi(j);
+        const bool under = term.inclusive ? x(j) <= term.lo(j) : x(j) < term.lo(j);
         phi(j) = (over ? x(j) - term.hi(j) : 0.0) + (under ? x(j) - term.lo(j) : 0.0);
         if (J) (*J)(j, j) = (over || under) ? 1.0 : 0.0;
       }

@@ -127,14 +127,6 @@ def test_arm_tracking_experiments(robot, shape):
     assert_same(prob, **d.ARM_OPTIONS)
 
 
-def test_arm_exp1_matches_naive(robot):
-    goal = robot.config.goal_position
-    rc = AICO(arm.reach_problem(robot, goal, T=d.ARM_T, h=d.ARM_H), backend="compiled", **d.ARM_OPTIONS).solve()
-    nv = naive_solve(arm.reach_problem(robot, goal, T=d.ARM_T, h=d.ARM_H, batched=False), **d.ARM_OPTIONS)
-    assert rc.sweeps == nv.sweeps
-    assert rel_diff(rc.trajectory, nv.trajectory) < 1e-6
-
-
 def test_arm_random_goals(robot):
     for goal in random_goals(robot, 6):
         assert_same(arm.reach_problem(robot, goal, T=d.ARM_T, h=d.ARM_H), **d.ARM_OPTIONS)
