@@ -1,6 +1,7 @@
 """Arm-gantry experiments 1, 2, 4, 5 (T = 100, h = 0.1 s) meet what the thesis reports, plus warm starts,
 joint limits and closed-loop execution."""
 import numpy as np
+import pytest
 
 from agsim_aico import AICO, feedback_law, rollout
 from agsim_aico import arm
@@ -70,7 +71,7 @@ def test_warm_start_does_not_blow_up(robot, run):
     q_goal = np.array(robot.config.named_states["thesis_goal_reached"])
     lin = np.linspace(prob.x0, q_goal, prob.T + 1)
     r3 = AICO(prob, **d.ARM_OPTIONS).solve(lin)
-    assert r3.cost_history[0] == prob.cost(lin)[0]
+    assert r3.cost_history[0] == pytest.approx(prob.cost(lin)[0], rel=1e-12)  # compiled cost: same sum, other order
     assert r3.cost <= r3.cost_history[0]
     assert r3.converged and ee_error(robot, r3.trajectory) < 5e-3
     # a poor warm start (random joint noise) must still not end above its own cost
