@@ -24,6 +24,7 @@ using Vec = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, NMAX, 1>;
 using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 using MapM = Eigen::Map<RowMat>;
 using MapV = Eigen::Map<Eigen::VectorXd>;
+using Jac3 = Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::ColMajor, 3, NMAX>;  // position Jacobian, no heap
 
 struct NotPositiveDefinite : std::runtime_error {
   using std::runtime_error::runtime_error;
@@ -41,10 +42,10 @@ class Chain {
   int joints() const { return chain_.getNrOfJoints(); }
   int segments() const { return chain_.getNrOfSegments(); }
   /// Origin of segment ``upto``'s tip (all segments when upto < 0) and its position Jacobian (3 x n).
-  void point_jacobian(const double* q, int upto, Eigen::Vector3d& p, Eigen::Matrix<double, 3, Eigen::Dynamic>& J);
+  void point_jacobian(const double* q, int upto, Eigen::Vector3d& p, Jac3& J);
   /// The same with KDL's ChainFkSolverPos_recursive and ChainJntToJacSolver (the reference, for tests).
   void point_jacobian_kdl(const double* q, int upto, Eigen::Vector3d& p,
-                          Eigen::Matrix<double, 3, Eigen::Dynamic>& J);
+                          Jac3& J);
 
  private:
   KDL::Chain chain_;
@@ -118,6 +119,8 @@ class Sweeper {
   double theta_ = 0.1, s0_ = 1e10;
   int max_repeats_ = 3;
   bool identity_model_ = false;
+  bool constant_cached_ = false;  // constant model without control bounds: W^-1, E, A^T E computed once
+  Mat Winv0_, E0_, AtE0_;
   Mat A0_, B0_, Q_, H_, Hinv_;
   Vec a0_, ulo_, uhi_, xlo_, xhi_;
   std::vector<Term> terms_;

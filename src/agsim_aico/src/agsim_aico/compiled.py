@@ -207,8 +207,6 @@ class CompiledAICO(_solver.AICO):
 
     # -- the kernels ------------------------------------------------------------------------------
     def _linearize(self, ts):
-        if self.linear:  # time-invariant: done once, in numpy
-            return super()._linearize(ts)
         self._bind()
         self._run(self.core.linearize, np.atleast_1d(np.asarray(ts, dtype=np.int64)).tolist())
 

@@ -8,6 +8,7 @@
 
 namespace py = pybind11;
 using agsim_aico::Chain;
+using agsim_aico::Jac3;
 using agsim_aico::RowMat;
 using agsim_aico::Sweeper;
 using agsim_aico::Term;
@@ -47,7 +48,7 @@ PYBIND11_MODULE(_core, m) {
           [](Chain& c, const Eigen::VectorXd& q, int upto) {
             if (q.size() != c.joints()) throw std::invalid_argument("q has the wrong size");
             Eigen::Vector3d p;
-            Eigen::Matrix<double, 3, Eigen::Dynamic> J;
+            Jac3 J;
             c.point_jacobian(q.data(), upto, p, J);
             return py::make_tuple(p, RowMat(J));
           },
@@ -57,7 +58,7 @@ PYBIND11_MODULE(_core, m) {
           [](Chain& c, const Eigen::VectorXd& q, int upto) {
             if (q.size() != c.joints()) throw std::invalid_argument("q has the wrong size");
             Eigen::Vector3d p;
-            Eigen::Matrix<double, 3, Eigen::Dynamic> J;
+            Jac3 J;
             c.point_jacobian_kdl(q.data(), upto, p, J);
             return py::make_tuple(p, RowMat(J));
           },

@@ -37,7 +37,7 @@ void Chain::finish() {
 }
 
 void Chain::point_jacobian_kdl(const double* q, int upto, Eigen::Vector3d& p,
-                               Eigen::Matrix<double, 3, Eigen::Dynamic>& J) {
+                               Jac3& J) {
   const int nj = chain_.getNrOfJoints();
   for (int i = 0; i < nj; ++i) q_(i) = q[i];
   const int seg = upto < 0 ? -1 : upto + 1;
@@ -50,7 +50,7 @@ void Chain::point_jacobian_kdl(const double* q, int upto, Eigen::Vector3d& p,
 }
 
 void Chain::point_jacobian(const double* q, int upto, Eigen::Vector3d& p,
-                           Eigen::Matrix<double, 3, Eigen::Dynamic>& J) {
+                           Jac3& J) {
   // One pass of KDL's segment poses (what ChainFkSolverPos_recursive multiplies), keeping each moving
   // joint's world axis and origin: column k of the position Jacobian is w_k x (p - o_k) (revolute) or
   // w_k (prismatic), as ChainJntToJacSolver's twists give, with half of the two solvers' work.
@@ -204,7 +204,9 @@ void Sweeper::linearize(int t) {
   Vec a(n);
   model_at(xhat_ + t * n, A, a, B);
   Mat W(n, n);
-  if (bounded_) {  // Model.bounded_transition at the estimated control of this step (solver._linearize)
+  if (constant_cached_) {
+    W.setZero();  // unused: W^-1 is cached
+  } else if (bounded_) {  // Model.bounded_transition at the estimated control of this step (solver._linearize)
     const int nxt = std::min(t + 1, T_);
     Vec d = MapV(xhat_ + nxt * n, n) - A * x - a;
     Vec U(m);
@@ -231,12 +233,16 @@ void Sweeper::linearize(int t) {
   MapM(A_ + t * n * n, n, n) = A;
   MapV(a_ + t * n, n) = a;
   MapM(B_ + t * n * m, n, m) = B;
-  Mat Winv = W.partialPivLu().inverse();
-  Mat E = Winv * A;
-  MapM(Winv_ + t * n * n, n, n) = Winv;
-  MapM(E_ + t * n * n, n, n) = E;
-  MapM(ET_ + t * n * n, n, n) = E.transpose();
-  MapM(AtE_ + t * n * n, n, n) = A.transpose() * E;
+  if (!constant_cached_) {
+    Winv0_ = W.partialPivLu().inverse();
+    E0_ = Winv0_ * A;
+    AtE0_ = A.transpose() * E0_;
+    constant_cached_ = !unicycle_ && !bounded_;
+  }
+  MapM(Winv_ + t * n * n, n, n) = Winv0_;
+  MapM(E_ + t * n * n, n, n) = E0_;
+  MapM(ET_ + t * n * n, n, n) = E0_.transpose();
+  MapM(AtE_ + t * n * n, n, n) = AtE0_;
 }
 
 // ---------------------------------------------------------------------------------------------- tasks
@@ -260,7 +266,7 @@ void Sweeper::task_phi(const Term& term, const double* xp, int /*t*/, Vec& phi, 
       break;
     case Term::EE_POSITION: {
       Eigen::Vector3d p;
-      Eigen::Matrix<double, 3, Eigen::Dynamic> Jp;
+      Jac3 Jp;
       term.chain->point_jacobian(xp, -1, p, Jp);
       phi = p;
       if (J) *J = Jp;
@@ -271,7 +277,7 @@ void Sweeper::task_phi(const Term& term, const double* xp, int /*t*/, Vec& phi, 
       const Eigen::Vector3d lo = term.lo, hi = term.hi;
       const Eigen::Vector3d c = 0.5 * (lo + hi), half = 0.5 * (hi - lo);
       Eigen::Vector3d p;
-      Eigen::Matrix<double, 3, Eigen::Dynamic> Jp;
+      Jac3 Jp;
       for (int si : term.points) {
         term.chain->point_jacobian(xp, si, p, Jp);
         const Eigen::Vector3d q = p - c;
