@@ -19,11 +19,7 @@ namespace agsim_aico {
 
 constexpr int NMAX = 12;  // largest state dimension of the compiled path (the arm has 9, the unicycle 4)
 
-using Mat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, NMAX, NMAX + 1>;
-using Vec = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, NMAX, 1>;
 using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-using MapM = Eigen::Map<RowMat>;
-using MapV = Eigen::Map<Eigen::VectorXd>;
 using Jac3 = Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::ColMajor, 3, NMAX>;  // position Jacobian, no heap
 
 struct NotPositiveDefinite : std::runtime_error {
@@ -71,63 +67,78 @@ struct Term {
   std::vector<int> points;  // TANK: segment indices
 };
 
+/// The solver's kernels on the numpy arrays; ``create`` picks fixed-size Eigen types for n = 9 (the arm)
+/// and n = 4 (the unicycle), dynamic ones (at most NMAX) otherwise.
 class Sweeper {
  public:
-  Sweeper(int n, int m, int T);
+  static std::unique_ptr<Sweeper> create(int n, int m, int T);
+  virtual ~Sweeper() = default;
 
   // -- model: constant (A, a, B) or the unicycle; optional bounded control prior (3.2.1-3.2.2)
-  void set_constant_model(const RowMat& A, const Eigen::VectorXd& a, const RowMat& B);
-  void set_unicycle(double h, double mu, double gamma);
-  void set_noise(const RowMat& Q, const RowMat& H, const RowMat& Hinv);
-  void set_control_bounds(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, double precision, double hysteresis);
-  void set_state_bounds(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi);
-  void set_options(double theta, int max_repeats, double s0_precision);
-
-  // -- tasks
+  void set_constant_model(const RowMat& A, const Eigen::VectorXd& a, const RowMat& B) {
+    cA_ = A;
+    ca_ = a;
+    cB_ = B;
+  }
+  void set_unicycle(double h, double mu, double gamma) {
+    unicycle_ = true;
+    h_ = h;
+    mu_ = mu;
+    gamma_ = gamma;
+  }
+  void set_noise(const RowMat& Q, const RowMat& H, const RowMat& Hinv) {
+    cQ_ = Q;
+    cH_ = H;
+    cHinv_ = Hinv;
+  }
+  void set_control_bounds(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, double precision, double hysteresis) {
+    bounded_ = true;
+    culo_ = lo;
+    cuhi_ = hi;
+    kappa_ = precision;
+    hyst_ = hysteresis;
+  }
+  void set_state_bounds(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi) {
+    state_bounds_ = true;
+    cxlo_ = lo;
+    cxhi_ = hi;
+  }
+  void set_options(double theta, int max_repeats, double s0_precision) {
+    theta_ = theta;
+    max_repeats_ = max_repeats;
+    s0_ = s0_precision;
+  }
   void add_term(Term term) { terms_.push_back(std::move(term)); }
 
-  // -- the solver's arrays (pointers into numpy buffers, valid while bound)
-  void bind(double* Sinv, double* sinv, double* Vinv, double* vinv, double* R, double* r, double* A, double* a,
-            double* B, double* Winv, double* E, double* ET, double* AtE, double* b, double* xhat);
+  /// The solver's arrays (pointers into numpy buffers, valid while bound).
+  virtual void bind(double* Sinv, double* sinv, double* Vinv, double* vinv, double* R, double* r, double* A,
+                    double* a, double* B, double* Winv, double* E, double* ET, double* AtE, double* b,
+                    double* xhat) = 0;
 
   // -- kernels (solver.py's _linearize, _tasks, _bwd, _forward_sweep, _backward_sweep)
-  void linearize(int t);
-  void tasks(int t);
-  void bwd(int t, bool sweep_start);  // sweep_start: R, r as they were at the start of the forward sweep
-  int forward_sweep(bool cold, double alpha, bool linear, bool identity_A, double deadline);
-  int backward_sweep(double alpha, bool linear, bool identity_A, double deadline);
+  virtual void linearize(int t) = 0;
+  virtual void tasks(int t) = 0;
+  virtual void bwd(int t, bool sweep_start) = 0;  // sweep_start: R, r as at the start of the forward sweep
+  virtual int forward_sweep(bool cold, double alpha, bool linear, bool identity_A, double deadline) = 0;
+  virtual int backward_sweep(double alpha, bool linear, bool identity_A, double deadline) = 0;
+  /// Cost of trajectory X (T+1, n) as Problem.cost: per-term task costs, then the transition cost.
+  virtual double cost(const double* X, std::vector<double>& parts, bool linear) = 0;
+  /// phi (p,) and J (p, n) of term i at x.
+  virtual void task(int i, const double* x, Eigen::VectorXd& phi, RowMat& J) = 0;
 
-  /// Cost of trajectory X (T+1, n) as Problem.cost: per-term task costs and the transition cost.
-  double cost(const double* X, std::vector<double>& parts, bool linear);
-  void task_phi(const Term& term, const double* x, int t, Vec& phi, Mat* J);
   int T() const { return T_; }
-  const Term& term(int i) const { return terms_.at(static_cast<size_t>(i)); }
+  int n() const { return n_; }
 
- private:
-  void model_at(const double* x, Mat& A, Vec& a, Mat& B) const;
-  void fwd(int t, bool identity_A);
-  void belief(int t);
-  int repeat(int t, bool forward, bool linear, double alpha);
-  void pre_update(int t0, int t1, double alpha, bool linear);
-  void clamp(double* x) const;
-  void check_time(double deadline) const;
-  void llt_solve(const Mat& M, Mat& rhs) const;
-
+ protected:
+  Sweeper(int n, int m, int T) : n_(n), m_(m), T_(T) {}
   int n_, m_, T_;
   bool unicycle_ = false, bounded_ = false, state_bounds_ = false;
   double h_ = 1, mu_ = 0, gamma_ = 0, kappa_ = 0, hyst_ = 0;
   double theta_ = 0.1, s0_ = 1e10;
   int max_repeats_ = 3;
-  bool identity_model_ = false;
-  bool constant_cached_ = false;  // constant model without control bounds: W^-1, E, A^T E computed once
-  Mat Winv0_, E0_, AtE0_;
-  Mat A0_, B0_, Q_, H_, Hinv_;
-  Vec a0_, ulo_, uhi_, xlo_, xhi_;
+  RowMat cA_, cB_, cQ_, cH_, cHinv_;
+  Eigen::VectorXd ca_, culo_, cuhi_, cxlo_, cxhi_;
   std::vector<Term> terms_;
-  double *Sinv_ = nullptr, *sinv_ = nullptr, *Vinv_ = nullptr, *vinv_ = nullptr, *R_ = nullptr, *r_ = nullptr;
-  double *A_ = nullptr, *a_ = nullptr, *B_ = nullptr, *Winv_ = nullptr, *E_ = nullptr, *ET_ = nullptr;
-  double *AtE_ = nullptr, *b_ = nullptr, *xhat_ = nullptr;
-  std::vector<double> Rb_, rb_;  // R, r at the start of a forward sweep
 };
 
 }  // namespace agsim_aico

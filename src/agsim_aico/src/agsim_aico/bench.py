@@ -65,6 +65,8 @@ def main(argv=None):
     print(f"unicycle experiment 7 (T = {uprob.T}, h = {uprob.model.h} s), median of {a.runs}:")
     print(f"  agsim_aico AICO : {1e3 * w:8.1f} ms wall, {1e3 * c:8.1f} ms CPU, {ures.sweeps} sweeps, "
           f"final error {uerr:.3f} m, {ures.status}")
+    from agsim_aico import bench_compiled  # the compiled core beside the numpy path (issue 12)
+    bench_compiled.main(robot, runs=a.runs)
     if a.goals > 0:
         population(robot, a.goals, execute=not a.no_execute)
     return 0

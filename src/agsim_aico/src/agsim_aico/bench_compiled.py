@@ -1,8 +1,10 @@
 """``make bench``: the compiled core (agsim_aico._core) beside the numpy path, measured in the same run (issue 12).
 
-Every figure is a median of wall-clock solve times; the numpy path solves the same problem with
-``backend='numpy'``. Targets and the reference figures of Crocoddyl 3.2.1's C++ FDDP on the same
-problem (measured on this machine kind, issue 12) are printed with each line.
+Every figure is a median of solve times, CPU time of this process (the machine is shared by many
+processes: wall time follows the load, CPU time does not) with the wall time beside it; met / not met
+is judged on CPU time. The numpy path solves the same problem with ``backend='numpy'`` in the same
+run. Targets and the reference figures of Crocoddyl 3.2.1's C++ FDDP on the same problem (measured
+on this machine kind, issue 12) are printed with each line.
 """
 import os
 import statistics
@@ -18,29 +20,39 @@ CROCODDYL_RANDOM_MEDIAN_MS = 15.0  #: the same, median over 30 random goals
 CROCODDYL_PER_ITERATION_MS = 0.49
 
 
+class Ms(float):
+    """A CPU time in ms that remembers the wall time measured with it."""
+
+    def __new__(cls, cpu, wall):
+        x = super().__new__(cls, cpu)
+        x.wall = wall
+        return x
+
+
 def _median_time(fn, runs):
-    walls, out = [], None
+    """(Ms: median CPU ms with the median wall ms, last result)."""
+    walls, cpus, out = [], [], None
     for _ in range(runs):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         out = fn()
+        cpus.append(time.process_time() - c)
         walls.append(time.perf_counter() - t)
-    return statistics.median(walls), out
+    return Ms(1e3 * statistics.median(cpus), 1e3 * statistics.median(walls)), out
 
 
 def _pair(prob, runs, numpy_runs, init=None, **opts):
-    """((compiled ms, result), (numpy ms, result)) of the same solve."""
+    """((compiled Ms, result), (numpy Ms, result)) of the same solve."""
     fast = AICO(prob, backend="compiled", **opts)
     slow = AICO(prob, backend="numpy", **opts)
     fast.solve(init)  # warm-up (allocations, chain cache)
-    wc, rc = _median_time(lambda: fast.solve(init), runs)
-    wn, rn = _median_time(lambda: slow.solve(init), numpy_runs)
-    return (1e3 * wc, rc), (1e3 * wn, rn)
+    return _median_time(lambda: fast.solve(init), runs), _median_time(lambda: slow.solve(init), numpy_runs)
 
 
 def _line(out, label, c_ms, n_ms, target_ms, rc, rn, ref=""):
     ok = "met" if c_ms <= target_ms else "NOT met"
-    out(f"  {label:<34} compiled {c_ms:7.2f} ms ({rc.sweeps:2d} sweeps)  numpy {n_ms:7.1f} ms ({rn.sweeps:2d} sweeps)  "
-        f"{n_ms / c_ms:5.1f}x  target <= {target_ms:g} ms: {ok}{ref}", flush=True)
+    out(f"  {label:<36} compiled {c_ms:6.2f} ms CPU ({c_ms.wall:6.2f} wall, {rc.sweeps:2d} sweeps)  numpy "
+        f"{n_ms:7.1f} ms CPU ({n_ms.wall:7.1f} wall, {rn.sweeps:2d} sweeps)  {n_ms / c_ms:5.1f}x  "
+        f"target <= {target_ms:g} ms: {ok}{ref}", flush=True)
     return c_ms <= target_ms
 
 
@@ -53,20 +65,17 @@ def main(robot=None, runs=11, numpy_runs=3, goals=30, out=print):
     if robot is None:
         from agsim_description import load_model
         robot = load_model()
-    out(f"compiled core (agsim_aico._core) vs numpy path, median of {runs} (numpy: {numpy_runs}); load average "
-        f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    out(f"compiled core (agsim_aico._core) vs numpy path, median of {runs} (numpy: {numpy_runs}); met / not met on "
+        f"CPU time; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores", flush=True)
     met = []
     # arm experiment 1 and its per-sweep time
     prob = arm.reach_problem(robot, robot.config.goal_position, T=d.ARM_T, h=d.ARM_H)
     (c, rc), (n, rn) = _pair(prob, runs, numpy_runs, **d.ARM_OPTIONS)
     met.append(_line(out, "arm experiment 1 (thesis goal)", c, n, 8.0, rc, rn,
                      f"  [Crocoddyl C++ FDDP: {CROCODDYL_THESIS_GOAL_MS:g} ms]"))
-    per_c, per_n = c / rc.sweeps, n / rn.sweeps
-    ok = per_c <= 0.5
-    met.append(ok)
-    out(f"  {'arm experiment 1, per sweep':<34} compiled {per_c:7.3f} ms             numpy {per_n:7.2f} ms"
-        f"              {per_n / per_c:5.1f}x  target <= 0.5 ms: {'met' if ok else 'NOT met'}"
-        f"  [Crocoddyl: {CROCODDYL_PER_ITERATION_MS:g} ms per iteration]")
+    per_c, per_n = Ms(c / rc.sweeps, c.wall / rc.sweeps), Ms(n / rn.sweeps, n.wall / rn.sweeps)
+    met.append(_line(out, "arm experiment 1, per sweep", per_c, per_n, 0.5, rc, rn,
+                     f"  [Crocoddyl: {CROCODDYL_PER_ITERATION_MS:g} ms per iteration]"))
     # random goals (agsim_aico.population: FK of collision-free in-limit configurations)
     if goals:
         from agsim_aico import population
@@ -79,15 +88,15 @@ def main(robot=None, runs=11, numpy_runs=3, goals=30, out=print):
             ns.append(n)
             sw_c.append(rc.sweeps)
             sw_n.append(rn.sweeps)
-        c, n = statistics.median(cs), statistics.median(ns)
-        ok = c <= 10.0
-        met.append(ok)
-        out(f"  {f'arm, {goals} random goals (median)':<34} compiled {c:7.2f} ms ({statistics.median(sw_c):4.1f} sw)  "
-            f"numpy {n:7.1f} ms ({statistics.median(sw_n):4.1f} sw)  {n / c:5.1f}x  target <= 10 ms: "
-            f"{'met' if ok else 'NOT met'}  [Crocoddyl C++ FDDP: {CROCODDYL_RANDOM_MEDIAN_MS:g} ms]", flush=True)
+        c = Ms(statistics.median(cs), statistics.median([x.wall for x in cs]))
+        n = Ms(statistics.median(ns), statistics.median([x.wall for x in ns]))
+        rc.sweeps, rn.sweeps = int(statistics.median(sw_c)), int(statistics.median(sw_n))
+        met.append(_line(out, f"arm, {goals} random goals (median)", c, n, 10.0, rc, rn,
+                         f"  [Crocoddyl C++ FDDP: {CROCODDYL_RANDOM_MEDIAN_MS:g} ms]"))
     # tracking experiments 4 and 5
     p0 = robot.fk(robot.config.named_states["thesis_start"])
-    for name, ref in (("sinusoid", arm.sinusoid_reference(p0, d.ARM_T)), ("ellipse", arm.ellipse_reference(p0, d.ARM_T))):
+    refs = (("sinusoid", arm.sinusoid_reference(p0, d.ARM_T)), ("ellipse", arm.ellipse_reference(p0, d.ARM_T)))
+    for name, ref in refs:
         p = arm.tracking_problem(robot, ref, h=d.ARM_H)
         (c, rc), (n, rn) = _pair(p, runs, numpy_runs, **d.ARM_OPTIONS)
         met.append(_line(out, f"arm experiment {4 if name == 'sinusoid' else 5} ({name} tracking)", c, n, 10.0, rc, rn))
@@ -99,7 +108,7 @@ def main(robot=None, runs=11, numpy_runs=3, goals=30, out=print):
     met.append(_line(out, "arm replan, warm start, 1-step shift", c, n, 2.0, rc, rn))
     ok = 1 <= rc.sweeps <= 3
     met.append(ok)
-    out(f"  {'  warm start sweeps':<34} {rc.sweeps} (target 1-3: {'met' if ok else 'NOT met'}), final EE error "
+    out(f"  {'  warm start sweeps':<36} {rc.sweeps} (target 1-3: {'met' if ok else 'NOT met'}), final EE error "
         f"{1e3 * np.linalg.norm(robot.fk(rc.trajectory[-1]) - robot.config.goal_position):.2f} mm")
     # unicycle experiments 7-11
     _, fig42 = d.fig42()

@@ -65,7 +65,7 @@ PYBIND11_MODULE(_core, m) {
           py::arg("q"), py::arg("upto") = -1, "point_jacobian by KDL's ChainFkSolverPos_recursive and ChainJntToJacSolver");
 
   py::class_<Sweeper>(m, "Sweeper", py::dynamic_attr())
-      .def(py::init<int, int, int>(), py::arg("n"), py::arg("m"), py::arg("T"))
+      .def(py::init(&Sweeper::create), py::arg("n"), py::arg("m"), py::arg("T"))
       .def("set_constant_model", &Sweeper::set_constant_model)
       .def("set_unicycle", &Sweeper::set_unicycle)
       .def("set_noise", &Sweeper::set_noise)
@@ -137,11 +137,12 @@ PYBIND11_MODULE(_core, m) {
       .def("bwd", &Sweeper::bwd, py::arg("t"), py::arg("sweep_start") = false)
       .def(
           "task",
-          [](Sweeper& s, int i, const Eigen::VectorXd& x, int t) {
-            agsim_aico::Vec ph;
-            agsim_aico::Mat J;
-            s.task_phi(s.term(i), x.data(), t, ph, &J);
-            return py::make_tuple(Eigen::VectorXd(ph), RowMat(J));
+          [](Sweeper& s, int i, const Eigen::VectorXd& x, int /*t*/) {
+            if (x.size() != s.n()) throw std::invalid_argument("x has the wrong size");
+            Eigen::VectorXd phi;
+            RowMat J;
+            s.task(i, x.data(), phi, J);
+            return py::make_tuple(phi, J);
           },
           "phi (p,) and J (p, n) of term i at x (for tests)")
       .def("forward_sweep", &Sweeper::forward_sweep, py::call_guard<py::gil_scoped_release>())
@@ -149,6 +150,7 @@ PYBIND11_MODULE(_core, m) {
       .def(
           "cost",
           [](Sweeper& s, Arr X, bool linear) {
+            if (X.size() != (s.T() + 1) * s.n()) throw std::invalid_argument("X has the wrong size");
             std::vector<double> parts;
             double c = s.cost(X.data(), parts, linear);
             return py::make_tuple(c, parts);

@@ -84,422 +84,490 @@ void Chain::point_jacobian(const double* q, int upto, Eigen::Vector3d& p,
   }
 }
 
-// ---------------------------------------------------------------------------------------------- set-up
-Sweeper::Sweeper(int n, int m, int T) : n_(n), m_(m), T_(T) {
-  if (n < 1 || n > NMAX || m < 1 || m > NMAX) throw std::invalid_argument("state/control dimension out of range");
-}
+// ---------------------------------------------------------------------------------------------- sweeper
+namespace {
 
-void Sweeper::set_constant_model(const RowMat& A, const Eigen::VectorXd& a, const RowMat& B) {
-  A0_ = A;
-  a0_ = a;
-  B0_ = B;
-}
+/// Eigen types for state dimension N (fixed, or Dynamic with at most NMAX and no heap).
+template <int N>
+struct Types {
+  static constexpr int MX = N == Eigen::Dynamic ? NMAX : N;
+  static constexpr int N1 = N == Eigen::Dynamic ? Eigen::Dynamic : N + 1;
+  using Mat = Eigen::Matrix<double, N, N, Eigen::ColMajor, MX, MX>;
+  using Rhs = Eigen::Matrix<double, N, N1, Eigen::ColMajor, MX, MX + 1>;
+  using Vec = Eigen::Matrix<double, N, 1, Eigen::ColMajor, MX, 1>;
+  using BMat = Eigen::Matrix<double, N, Eigen::Dynamic, Eigen::ColMajor, MX, NMAX>;    // n x m
+  using CMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, NMAX, NMAX>;  // m x m
+  using CVec = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, NMAX, 1>;
+  using JMat = Eigen::Matrix<double, Eigen::Dynamic, N, Eigen::ColMajor, NMAX, MX>;   // p x n
+  using PVec = CVec;
+  using MatRM = Eigen::Matrix<double, N, N, (N == 1 ? Eigen::ColMajor : Eigen::RowMajor)>;
+  using BRM = Eigen::Matrix<double, N, Eigen::Dynamic, (N == 1 ? Eigen::ColMajor : Eigen::RowMajor)>;
+  using MapM = Eigen::Map<MatRM>;
+  using CMapM = Eigen::Map<const MatRM>;
+  using MapB = Eigen::Map<BRM>;
+  using MapV = Eigen::Map<Eigen::Matrix<double, N, 1>>;
+  using CMapV = Eigen::Map<const Eigen::Matrix<double, N, 1>>;
+};
 
-void Sweeper::set_unicycle(double h, double mu, double gamma) {
-  unicycle_ = true;
-  h_ = h;
-  mu_ = mu;
-  gamma_ = gamma;
-}
+template <int N>
+class SweeperN : public Sweeper {
+  using Ty = Types<N>;
+  using Mat = typename Ty::Mat;
+  using Rhs = typename Ty::Rhs;
+  using Vec = typename Ty::Vec;
+  using BMat = typename Ty::BMat;
+  using CMat = typename Ty::CMat;
+  using CVec = typename Ty::CVec;
+  using JMat = typename Ty::JMat;
+  using PVec = typename Ty::PVec;
+  using MapM = typename Ty::MapM;
+  using CMapM = typename Ty::CMapM;
+  using MapB = typename Ty::MapB;
+  using MapV = typename Ty::MapV;
+  using CMapV = typename Ty::CMapV;
 
-void Sweeper::set_noise(const RowMat& Q, const RowMat& H, const RowMat& Hinv) {
-  Q_ = Q;
-  H_ = H;
-  Hinv_ = Hinv;
-}
+ public:
+  SweeperN(int n, int m, int T) : Sweeper(n, m, T) {}
 
-void Sweeper::set_control_bounds(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, double precision,
-                                 double hysteresis) {
-  bounded_ = true;
-  ulo_ = lo;
-  uhi_ = hi;
-  kappa_ = precision;
-  hyst_ = hysteresis;
-}
-
-void Sweeper::set_state_bounds(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi) {
-  state_bounds_ = true;
-  xlo_ = lo;
-  xhi_ = hi;
-}
-
-void Sweeper::set_options(double theta, int max_repeats, double s0_precision) {
-  theta_ = theta;
-  max_repeats_ = max_repeats;
-  s0_ = s0_precision;
-}
-
-void Sweeper::bind(double* Sinv, double* sinv, double* Vinv, double* vinv, double* R, double* r, double* A, double* a,
-                   double* B, double* Winv, double* E, double* ET, double* AtE, double* b, double* xhat) {
-  Sinv_ = Sinv;
-  sinv_ = sinv;
-  Vinv_ = Vinv;
-  vinv_ = vinv;
-  R_ = R;
-  r_ = r;
-  A_ = A;
-  a_ = a;
-  B_ = B;
-  Winv_ = Winv;
-  E_ = E;
-  ET_ = ET;
-  AtE_ = AtE;
-  b_ = b;
-  xhat_ = xhat;
-  Rb_.assign(static_cast<size_t>((T_ + 1) * n_ * n_), 0.0);
-  rb_.assign(static_cast<size_t>((T_ + 1) * n_), 0.0);
-}
-
-// ---------------------------------------------------------------------------------------------- helpers
-void Sweeper::llt_solve(const Mat& M, Mat& rhs) const {
-  Eigen::LLT<Mat> llt(M);
-  // LAPACK's potrf (the numpy path) also rejects a non-positive or NaN pivot
-  bool ok = llt.info() == Eigen::Success;
-  const auto& L = llt.matrixLLT();
-  for (int i = 0; ok && i < L.rows(); ++i) ok = L(i, i) > 0.0;
-  if (!ok) throw NotPositiveDefinite("matrix not positive definite (Cholesky failed)");
-  llt.solveInPlace(rhs);
-}
-
-void Sweeper::clamp(double* x) const {
-  if (!state_bounds_) return;
-  for (int i = 0; i < n_; ++i) x[i] = std::min(std::max(x[i], xlo_(i)), xhi_(i));
-}
-
-void Sweeper::check_time(double deadline) const {
-  if (!std::isfinite(deadline)) return;
-  timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);  // = Python's time.perf_counter() on Linux
-  if (ts.tv_sec + 1e-9 * ts.tv_nsec > deadline) throw TimeUp("time budget exhausted");
-}
-
-// ---------------------------------------------------------------------------------------------- model
-void Sweeper::model_at(const double* xp, Mat& A, Vec& a, Mat& B) const {
-  if (!unicycle_) {
-    A = A0_;
-    a = a0_;
-    B = B0_;
-    return;
-  }
-  // UnicycleModel.linearize (5.2.6-5.2.9): A = I + h df/dx, B = h df/du, a = h (f - df/dx x), u_bar = 0
-  Eigen::Map<const Eigen::VectorXd> x(xp, 4);
-  const double th = x(2), v = x(3);
-  Mat fx = Mat::Zero(4, 4);
-  fx(0, 2) = -v * std::sin(th);
-  fx(0, 3) = std::cos(th);
-  fx(1, 2) = v * std::cos(th);
-  fx(1, 3) = std::sin(th);
-  Vec f(4);
-  f << v * std::cos(th) + mu_, v * std::sin(th) + gamma_, 0.0, 0.0;
-  A = Mat::Identity(4, 4) + h_ * fx;
-  B = Mat::Zero(4, 1);
-  B(2, 0) = h_;
-  a = h_ * (f - fx * x);
-}
-
-void Sweeper::linearize(int t) {
-  const int n = n_, m = m_;
-  MapV x(xhat_ + t * n, n);
-  Mat A(n, n), B(n, m);
-  Vec a(n);
-  model_at(xhat_ + t * n, A, a, B);
-  Mat W(n, n);
-  if (constant_cached_) {
-    W.setZero();  // unused: W^-1 is cached
-  } else if (bounded_) {  // Model.bounded_transition at the estimated control of this step (solver._linearize)
-    const int nxt = std::min(t + 1, T_);
-    Vec d = MapV(xhat_ + nxt * n, n) - A * x - a;
-    Vec U(m);
-    if (t == T_) {
-      U.setZero();
+  void bind(double* Sinv, double* sinv, double* Vinv, double* vinv, double* R, double* r, double* A, double* a,
+            double* B, double* Winv, double* E, double* ET, double* AtE, double* b, double* xhat) override {
+    Sinv_ = Sinv;
+    sinv_ = sinv;
+    Vinv_ = Vinv;
+    vinv_ = vinv;
+    R_ = R;
+    r_ = r;
+    A_ = A;
+    a_ = a;
+    B_ = B;
+    Winv_ = Winv;
+    E_ = E;
+    ET_ = ET;
+    AtE_ = AtE;
+    b_ = b;
+    xhat_ = xhat;
+    Rb_.assign(static_cast<size_t>((T_ + 1) * n_ * n_), 0.0);
+    rb_.assign(static_cast<size_t>((T_ + 1) * n_), 0.0);
+    // fixed-size copies of the configuration
+    const int n = n_, m = m_;
+    if (cA_.size()) {
+      A0_ = cA_;
+      a0_ = ca_;
+      B0_ = cB_;
     } else {
-      Mat BtB = B.transpose() * B;
-      U = BtB.partialPivLu().solve(B.transpose() * d);
+      A0_.setIdentity(n, n);
+      a0_.setZero(n);
+      B0_.setZero(n, m);
     }
-    Vec hv = Vec::Zero(m);
-    Mat Hh = H_;
-    for (int k = 0; k < m; ++k) {
-      const double band = hyst_ * (uhi_(k) - ulo_(k));
-      const double up = U(k) > uhi_(k) - band ? kappa_ : 0.0, lo = U(k) < ulo_(k) + band ? kappa_ : 0.0;
-      hv(k) = up * uhi_(k) + lo * ulo_(k);
-      Hh(k, k) += up + lo;
+    Q_ = cQ_;
+    H_ = cH_;
+    Hinv_ = cHinv_;
+    if (bounded_) {
+      ulo_ = culo_;
+      uhi_ = cuhi_;
     }
-    Mat Hhinv = Hh.partialPivLu().inverse();
-    a = a + B * (Hhinv * hv);
-    W = Q_ + B * Hhinv * B.transpose();
-  } else {
-    W = Q_ + B * Hinv_ * B.transpose();
+    if (state_bounds_) {
+      xlo_ = cxlo_;
+      xhi_ = cxhi_;
+    }
+    constant_cached_ = false;
   }
-  MapM(A_ + t * n * n, n, n) = A;
-  MapV(a_ + t * n, n) = a;
-  MapM(B_ + t * n * m, n, m) = B;
-  if (!constant_cached_) {
-    Winv0_ = W.partialPivLu().inverse();
-    E0_ = Winv0_ * A;
-    AtE0_ = A.transpose() * E0_;
-    constant_cached_ = !unicycle_ && !bounded_;
-  }
-  MapM(Winv_ + t * n * n, n, n) = Winv0_;
-  MapM(E_ + t * n * n, n, n) = E0_;
-  MapM(ET_ + t * n * n, n, n) = E0_.transpose();
-  MapM(AtE_ + t * n * n, n, n) = AtE0_;
-}
 
-// ---------------------------------------------------------------------------------------------- tasks
-void Sweeper::task_phi(const Term& term, const double* xp, int /*t*/, Vec& phi, Mat* J) {
-  const int n = n_;
-  Eigen::Map<const Eigen::VectorXd> x(xp, n);
-  phi.resize(term.dim);
-  if (J) J->setZero(term.dim, n);
-  switch (term.kind) {
-    case Term::LINEAR:
-      phi = term.C * x + term.d;
-      if (J) *J = term.C;
-      break;
-    case Term::JOINT_LIMITS:
-      for (int j = 0; j < term.dim; ++j) {
-        const bool over = term.inclusive ? x(j) >= term.hi(j) : x(j) > term.hi(j);
-        const bool under = term.inclusive ? x(j) <= term.lo(j) : x(j) < term.lo(j);
-        phi(j) = (over ? x(j) - term.hi(j) : 0.0) + (under ? x(j) - term.lo(j) : 0.0);
-        if (J) (*J)(j, j) = (over || under) ? 1.0 : 0.0;
-      }
-      break;
-    case Term::EE_POSITION: {
-      Eigen::Vector3d p;
-      Jac3 Jp;
-      term.chain->point_jacobian(xp, -1, p, Jp);
-      phi = p;
-      if (J) *J = Jp;
-      break;
+  // -------------------------------------------------------------------------------------------- model
+  void model_at(const double* xp, Mat& A, Vec& a, BMat& B) const {
+    const int n = n_;
+    if (!unicycle_) {
+      A = A0_;
+      a = a0_;
+      B = B0_;
+      return;
     }
-    case Term::TANK: {  // TankCollision: sum over points of (d - eps)^2 where the box distance d < eps
-      phi(0) = 0.0;
-      const Eigen::Vector3d lo = term.lo, hi = term.hi;
-      const Eigen::Vector3d c = 0.5 * (lo + hi), half = 0.5 * (hi - lo);
-      Eigen::Vector3d p;
-      Jac3 Jp;
-      for (int si : term.points) {
-        term.chain->point_jacobian(xp, si, p, Jp);
-        const Eigen::Vector3d q = p - c;
-        const Eigen::Vector3d av = q.cwiseAbs() - half;
-        const Eigen::Vector3d outside = av.cwiseMax(0.0);
-        const double dout = outside.norm();
-        int k = 0;
-        for (int i = 1; i < 3; ++i)
-          if (av(i) > av(k)) k = i;
-        const double d = dout > 0 ? dout : av(k);
-        if (!(d < term.eps)) continue;
-        Eigen::Vector3d g = Eigen::Vector3d::Zero();
-        auto sgn = [](double v) { return static_cast<double>((v > 0) - (v < 0)); };
-        if (dout > 0) {
-          for (int i = 0; i < 3; ++i) g(i) = sgn(q(i)) * outside(i) / std::max(dout, 1e-12);
-        } else {
-          g(k) = sgn(q(k));
+    // UnicycleModel.linearize (5.2.6-5.2.9): A = I + h df/dx, B = h df/du, a = h (f - df/dx x), u_bar = 0
+    CMapV x(xp, n);
+    const double th = x(2), v = x(3);
+    Mat fx = Mat::Zero(n, n);
+    fx(0, 2) = -v * std::sin(th);
+    fx(0, 3) = std::cos(th);
+    fx(1, 2) = v * std::cos(th);
+    fx(1, 3) = std::sin(th);
+    Vec f = Vec::Zero(n);
+    f(0) = v * std::cos(th) + mu_;
+    f(1) = v * std::sin(th) + gamma_;
+    A = Mat::Identity(n, n) + h_ * fx;
+    B = BMat::Zero(n, 1);
+    B(2, 0) = h_;
+    a = h_ * (f - fx * x);
+  }
+
+  void linearize(int t) override {  // solver._linearize at one step
+    const int n = n_, m = m_;
+    CMapV x(xhat_ + t * n, n);
+    Mat A(n, n);
+    BMat B(n, m);
+    Vec a(n);
+    model_at(xhat_ + t * n, A, a, B);
+    Mat W(n, n);
+    if (constant_cached_) {
+      W.setZero();  // unused: W^-1 is cached
+    } else if (bounded_) {  // Model.bounded_transition at the estimated control of this step
+      const int nxt = std::min(t + 1, T_);
+      Vec d = CMapV(xhat_ + nxt * n, n) - A * x - a;
+      CVec U(m);
+      if (t == T_) {
+        U.setZero();
+      } else {
+        CMat BtB = B.transpose() * B;
+        CVec Btd = B.transpose() * d;
+        U = BtB.partialPivLu().solve(Btd);
+      }
+      CVec hv = CVec::Zero(m);
+      CMat Hh = H_;
+      for (int k = 0; k < m; ++k) {
+        const double band = hyst_ * (uhi_(k) - ulo_(k));
+        const double up = U(k) > uhi_(k) - band ? kappa_ : 0.0, lo = U(k) < ulo_(k) + band ? kappa_ : 0.0;
+        hv(k) = up * uhi_(k) + lo * ulo_(k);
+        Hh(k, k) += up + lo;
+      }
+      CMat Hhinv = Hh.partialPivLu().inverse();
+      CVec Hv = Hhinv * hv;
+      a = a + B * Hv;
+      BMat BH = B * Hhinv;
+      W = Q_ + BH * B.transpose();
+    } else {
+      BMat BH = B * Hinv_;
+      W = Q_ + BH * B.transpose();
+    }
+    MapM(A_ + t * n * n, n, n) = A;
+    MapV(a_ + t * n, n) = a;
+    MapB(B_ + t * n * m, n, m) = B;
+    if (!constant_cached_) {
+      Winv0_ = W.partialPivLu().inverse();
+      E0_ = Winv0_ * A;
+      AtE0_ = A.transpose() * E0_;
+      constant_cached_ = !unicycle_ && !bounded_;
+    }
+    MapM(Winv_ + t * n * n, n, n) = Winv0_;
+    MapM(E_ + t * n * n, n, n) = E0_;
+    MapM(ET_ + t * n * n, n, n) = E0_.transpose();
+    MapM(AtE_ + t * n * n, n, n) = AtE0_;
+  }
+
+  // -------------------------------------------------------------------------------------------- tasks
+  void task_phi(const Term& term, const double* xp, PVec& phi, JMat* J) const {
+    const int n = n_;
+    CMapV x(xp, n);
+    phi.resize(term.dim);
+    if (J) J->setZero(term.dim, n);
+    switch (term.kind) {
+      case Term::LINEAR:
+        phi = term.C * x + term.d;
+        if (J) *J = term.C;
+        break;
+      case Term::JOINT_LIMITS:
+        for (int j = 0; j < term.dim; ++j) {
+          const bool over = term.inclusive ? x(j) >= term.hi(j) : x(j) > term.hi(j);
+          const bool under = term.inclusive ? x(j) <= term.lo(j) : x(j) < term.lo(j);
+          phi(j) = (over ? x(j) - term.hi(j) : 0.0) + (under ? x(j) - term.lo(j) : 0.0);
+          if (J) (*J)(j, j) = (over || under) ? 1.0 : 0.0;
         }
-        phi(0) += (d - term.eps) * (d - term.eps);
-        if (J) J->row(0) += 2 * (d - term.eps) * (g.transpose() * Jp);
+        break;
+      case Term::EE_POSITION: {
+        Eigen::Vector3d p;
+        Jac3 Jp;
+        term.chain->point_jacobian(xp, -1, p, Jp);
+        phi = p;
+        if (J) *J = Jp;
+        break;
       }
-      break;
-    }
-    case Term::CIRCLES: {  // CircleCollision (5.2.13-5.2.14)
-      phi(0) = 0.0;
-      double gx = 0.0, gy = 0.0;
-      for (int i = 0; i < term.C.rows(); ++i) {
-        const double dx = x(0) - term.C(i, 0), dy = x(1) - term.C(i, 1);
-        const double dist = std::max(std::sqrt(dx * dx + dy * dy), 1e-9);
-        const double d = dist - term.d(i);
-        if (!(d < term.eps)) continue;
-        phi(0) += (d - term.eps) * (d - term.eps);
-        gx += 2 * (d - term.eps) * dx / dist;
-        gy += 2 * (d - term.eps) * dy / dist;
+      case Term::TANK: {  // TankCollision: sum over points of (d - eps)^2 where the box distance d < eps
+        phi(0) = 0.0;
+        const Eigen::Vector3d lo = term.lo, hi = term.hi;
+        const Eigen::Vector3d c = 0.5 * (lo + hi), half = 0.5 * (hi - lo);
+        Eigen::Vector3d p;
+        Jac3 Jp;
+        for (int si : term.points) {
+          term.chain->point_jacobian(xp, si, p, Jp);
+          const Eigen::Vector3d q = p - c;
+          const Eigen::Vector3d av = q.cwiseAbs() - half;
+          const Eigen::Vector3d outside = av.cwiseMax(0.0);
+          const double dout = outside.norm();
+          int k = 0;
+          for (int i = 1; i < 3; ++i)
+            if (av(i) > av(k)) k = i;
+          const double d = dout > 0 ? dout : av(k);
+          if (!(d < term.eps)) continue;
+          Eigen::Vector3d g = Eigen::Vector3d::Zero();
+          auto sgn = [](double v) { return static_cast<double>((v > 0) - (v < 0)); };
+          if (dout > 0) {
+            for (int i = 0; i < 3; ++i) g(i) = sgn(q(i)) * outside(i) / std::max(dout, 1e-12);
+          } else {
+            g(k) = sgn(q(k));
+          }
+          phi(0) += (d - term.eps) * (d - term.eps);
+          if (J) J->row(0) += 2 * (d - term.eps) * (g.transpose() * Jp);
+        }
+        break;
       }
-      if (J) {
-        (*J)(0, 0) = gx;
-        (*J)(0, 1) = gy;
+      case Term::CIRCLES: {  // CircleCollision (5.2.13-5.2.14)
+        phi(0) = 0.0;
+        double gx = 0.0, gy = 0.0;
+        for (int i = 0; i < term.C.rows(); ++i) {
+          const double dx = x(0) - term.C(i, 0), dy = x(1) - term.C(i, 1);
+          const double dist = std::max(std::sqrt(dx * dx + dy * dy), 1e-9);
+          const double d = dist - term.d(i);
+          if (!(d < term.eps)) continue;
+          phi(0) += (d - term.eps) * (d - term.eps);
+          gx += 2 * (d - term.eps) * dx / dist;
+          gy += 2 * (d - term.eps) * dy / dist;
+        }
+        if (J) {
+          (*J)(0, 0) = gx;
+          (*J)(0, 1) = gy;
+        }
+        break;
       }
-      break;
     }
   }
-}
 
-void Sweeper::tasks(int t) {  // Problem.task_messages: r_t, R_t (3.1.53-3.1.54)
-  const int n = n_;
-  MapM R(R_ + t * n * n, n, n);
-  MapV r(r_ + t * n, n);
-  R.setZero();
-  r.setZero();
-  const double* xp = xhat_ + t * n;
-  Eigen::Map<const Eigen::VectorXd> x(xp, n);
-  Vec phi;
-  Mat J;
-  for (Term& term : terms_) {
-    const double rho = term.rho(t);
-    if (rho == 0.0) continue;
-    task_phi(term, xp, t, phi, &J);
-    Vec e = term.target.row(t).transpose() - phi + J * x;
-    r += rho * (J.transpose() * e);
-    R += rho * (J.transpose() * J);
+  void task(int i, const double* x, Eigen::VectorXd& phi, RowMat& J) override {
+    PVec p;
+    JMat Jt;
+    task_phi(terms_.at(static_cast<size_t>(i)), x, p, &Jt);
+    phi = p;
+    J = Jt;
   }
-}
 
-// ---------------------------------------------------------------------------------------------- messages
-void Sweeper::fwd(int t, bool identity_A) {  // solver._fwd
-  const int n = n_;
-  const int s = t - 1;
-  Mat rhs(n, n + 1);
-  rhs.leftCols(n) = MapM(ET_ + s * n * n, n, n);
-  rhs.col(n) = MapV(sinv_ + s * n, n) + MapV(r_ + s * n, n);
-  Mat M = MapM(Sinv_ + s * n * n, n, n) + MapM(R_ + s * n * n, n, n) + MapM(AtE_ + s * n * n, n, n);
-  llt_solve(M, rhs);
-  Mat EY = MapM(E_ + s * n * n, n, n) * rhs;
-  Mat S = MapM(Winv_ + s * n * n, n, n) - EY.leftCols(n);
-  MapM(Sinv_ + t * n * n, n, n) = S;
-  if (identity_A)
-    MapV(sinv_ + t * n, n) = EY.col(n);
-  else
-    MapV(sinv_ + t * n, n) = S * MapV(a_ + s * n, n) + EY.col(n);
-}
-
-void Sweeper::bwd(int t, bool sweep_start) {  // solver._bwd with (R, r) = sweep-start copies or the current ones
-  const int n = n_;
-  if (t == T_) {
-    MapM(Vinv_ + t * n * n, n, n).setZero();
-    MapV(vinv_ + t * n, n).setZero();
-    return;
-  }
-  const double* Rp = sweep_start ? Rb_.data() : R_;
-  const double* rp = sweep_start ? rb_.data() : r_;
-  const int u = t + 1;
-  Mat Winv = MapM(Winv_ + t * n * n, n, n);
-  Mat rhs(n, n + 1);
-  rhs.leftCols(n) = Winv;
-  rhs.col(n) = MapV(vinv_ + u * n, n) + Eigen::Map<const Eigen::VectorXd>(rp + u * n, n);
-  Mat M = MapM(Vinv_ + u * n * n, n, n) + Eigen::Map<const RowMat>(Rp + u * n * n, n, n) + Winv;
-  llt_solve(M, rhs);
-  Mat WY = Winv * rhs;
-  Mat G = Winv - WY.leftCols(n);
-  if (identity_model_) {
-    MapM(Vinv_ + t * n * n, n, n) = G;
-    MapV(vinv_ + t * n, n) = WY.col(n);
-    return;
-  }
-  Vec g = WY.col(n) - G * MapV(a_ + t * n, n);
-  Mat A = MapM(A_ + t * n * n, n, n);
-  MapM(Vinv_ + t * n * n, n, n) = A.transpose() * G * A;
-  MapV(vinv_ + t * n, n) = A.transpose() * g;
-}
-
-void Sweeper::belief(int t) {  // solver._belief
-  const int n = n_;
-  Mat M = MapM(Sinv_ + t * n * n, n, n) + MapM(Vinv_ + t * n * n, n, n) + MapM(R_ + t * n * n, n, n);
-  Mat rhs = MapV(sinv_ + t * n, n) + MapV(vinv_ + t * n, n) + MapV(r_ + t * n, n);
-  llt_solve(M, rhs);
-  MapV(b_ + t * n, n) = rhs.col(0);
-}
-
-int Sweeper::repeat(int t, bool forward, bool linear, double alpha) {  // solver._repeat
-  const int n = n_;
-  int count = 0;
-  MapV xh(xhat_ + t * n, n), b(b_ + t * n, n);
-  for (int k = 0; k < max_repeats_; ++k) {
-    if ((xh - b).squaredNorm() <= theta_) break;
-    ++count;
-    xh = (1 - alpha) * xh + alpha * b;
-    clamp(xhat_ + t * n);
-    tasks(t);
-    if (!linear) {
-      linearize(t);
-      bwd(t, forward);
+  void tasks(int t) override {  // Problem.task_messages: r_t, R_t (3.1.53-3.1.54)
+    const int n = n_;
+    Mat R = Mat::Zero(n, n);
+    Vec r = Vec::Zero(n);
+    const double* xp = xhat_ + t * n;
+    CMapV x(xp, n);
+    PVec phi, e;
+    JMat J;
+    for (const Term& term : terms_) {
+      const double rho = term.rho(t);
+      if (rho == 0.0) continue;
+      task_phi(term, xp, phi, &J);
+      e = term.target.row(t).transpose() - phi + J * x;
+      r.noalias() += rho * (J.transpose() * e);
+      R.noalias() += rho * (J.transpose() * J);
     }
-    belief(t);
+    MapM(R_ + t * n * n, n, n) = R;
+    MapV(r_ + t * n, n) = r;
   }
-  return count;
-}
 
-void Sweeper::pre_update(int t0, int t1, double alpha, bool linear) {  // solver._pre_update_range over t0..t1-1
-  const int n = n_;
-  for (int t = t0; t < t1; ++t) {
-    MapV xh(xhat_ + t * n, n);
-    xh = (1 - alpha) * xh + alpha * MapV(b_ + t * n, n);
-    clamp(xhat_ + t * n);
+  // -------------------------------------------------------------------------------------------- messages
+  template <typename M, typename B>
+  static void llt_solve(const M& Mx, B& rhs) {
+    Eigen::LLT<Mat> llt(Mx);
+    // LAPACK's potrf (the numpy path) also rejects a non-positive or NaN pivot
+    bool ok = llt.info() == Eigen::Success;
+    const auto& L = llt.matrixLLT();
+    for (int i = 0; ok && i < L.rows(); ++i) ok = L(i, i) > 0.0;
+    if (!ok) throw NotPositiveDefinite("matrix not positive definite (Cholesky failed)");
+    llt.solveInPlace(rhs);
   }
-  for (int t = t0; t < t1; ++t) tasks(t);
-  if (!linear) {
-    linearize(0);
-    for (int t = t0; t < t1; ++t) linearize(t);
-  }
-}
 
-int Sweeper::forward_sweep(bool cold, double alpha, bool linear, bool identity_A, double deadline) {
-  const int n = n_;
-  identity_model_ = identity_A;
-  std::copy(R_, R_ + (T_ + 1) * n * n, Rb_.begin());
-  std::copy(r_, r_ + (T_ + 1) * n, rb_.begin());
-  if (!cold) pre_update(1, T_ + 1, alpha, linear);
-  int count = 0;
-  for (int t = 1; t <= T_; ++t) {
-    fwd(t, identity_A);
-    if (cold) {
-      Mat rhs = MapV(sinv_ + t * n, n);
-      llt_solve(MapM(Sinv_ + t * n * n, n, n), rhs);
-      MapV(xhat_ + t * n, n) = rhs.col(0);
+  void fwd(int t, bool identity_A) {  // solver._fwd
+    const int n = n_;
+    const int s = t - 1;
+    Rhs rhs(n, n + 1);
+    rhs.leftCols(n) = CMapM(ET_ + s * n * n, n, n);
+    rhs.col(n) = CMapV(sinv_ + s * n, n) + CMapV(r_ + s * n, n);
+    Mat M = CMapM(Sinv_ + s * n * n, n, n) + CMapM(R_ + s * n * n, n, n) + CMapM(AtE_ + s * n * n, n, n);
+    llt_solve(M, rhs);
+    Mat E = CMapM(E_ + s * n * n, n, n);
+    Rhs EY;
+    EY.noalias() = E * rhs;
+    Mat S = CMapM(Winv_ + s * n * n, n, n) - EY.leftCols(n);
+    MapM(Sinv_ + t * n * n, n, n) = S;
+    if (identity_A)
+      MapV(sinv_ + t * n, n) = EY.col(n);
+    else
+      MapV(sinv_ + t * n, n) = S * CMapV(a_ + s * n, n) + EY.col(n);
+  }
+
+  void bwd(int t, bool sweep_start) override {  // solver._bwd with (R, r) = sweep-start copies or current ones
+    const int n = n_;
+    if (t == T_) {
+      MapM(Vinv_ + t * n * n, n, n).setZero();
+      MapV(vinv_ + t * n, n).setZero();
+      return;
+    }
+    const double* Rp = sweep_start ? Rb_.data() : R_;
+    const double* rp = sweep_start ? rb_.data() : r_;
+    const int u = t + 1;
+    Mat Winv = CMapM(Winv_ + t * n * n, n, n);
+    Rhs rhs(n, n + 1);
+    rhs.leftCols(n) = Winv;
+    rhs.col(n) = CMapV(vinv_ + u * n, n) + CMapV(rp + u * n, n);
+    Mat M = CMapM(Vinv_ + u * n * n, n, n) + CMapM(Rp + u * n * n, n, n) + Winv;
+    llt_solve(M, rhs);
+    Rhs WY;
+    WY.noalias() = Winv * rhs;
+    Mat G = Winv - WY.leftCols(n);
+    if (identity_model_) {
+      MapM(Vinv_ + t * n * n, n, n) = G;
+      MapV(vinv_ + t * n, n) = WY.col(n);
+      return;
+    }
+    Vec g = WY.col(n) - G * CMapV(a_ + t * n, n);
+    Mat A = CMapM(A_ + t * n * n, n, n);
+    MapM(Vinv_ + t * n * n, n, n) = A.transpose() * G * A;
+    MapV(vinv_ + t * n, n) = A.transpose() * g;
+  }
+
+  void belief(int t) {  // solver._belief
+    const int n = n_;
+    Mat M = CMapM(Sinv_ + t * n * n, n, n) + CMapM(Vinv_ + t * n * n, n, n) + CMapM(R_ + t * n * n, n, n);
+    Vec rhs = CMapV(sinv_ + t * n, n) + CMapV(vinv_ + t * n, n) + CMapV(r_ + t * n, n);
+    llt_solve(M, rhs);
+    MapV(b_ + t * n, n) = rhs;
+  }
+
+  void clamp(double* x) const {
+    if (!state_bounds_) return;
+    for (int i = 0; i < n_; ++i) x[i] = std::min(std::max(x[i], xlo_(i)), xhi_(i));
+  }
+
+  static void check_time(double deadline) {
+    if (!std::isfinite(deadline)) return;
+    timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);  // = Python's time.perf_counter() on Linux
+    if (ts.tv_sec + 1e-9 * ts.tv_nsec > deadline) throw TimeUp("time budget exhausted");
+  }
+
+  int repeat(int t, bool forward, bool linear, double alpha) {  // solver._repeat
+    const int n = n_;
+    int count = 0;
+    MapV xh(xhat_ + t * n, n), b(b_ + t * n, n);
+    for (int k = 0; k < max_repeats_; ++k) {
+      if ((xh - b).squaredNorm() <= theta_) break;
+      ++count;
+      xh = (1 - alpha) * xh + alpha * b;
       clamp(xhat_ + t * n);
       tasks(t);
-      if (!linear) linearize(t);
+      if (!linear) {
+        linearize(t);
+        bwd(t, forward);
+      }
+      belief(t);
     }
-    if (!linear) bwd(t, true);
-    belief(t);
-    count += repeat(t, true, linear, alpha);
-    check_time(deadline);
+    return count;
   }
-  return count;
-}
 
-int Sweeper::backward_sweep(double alpha, bool linear, bool identity_A, double deadline) {
-  identity_model_ = identity_A;
-  pre_update(1, bounded_ ? T_ + 1 : T_, alpha, linear);
-  int count = 0;
-  for (int t = T_ - 1; t >= 1; --t) {
-    bwd(t, false);
-    belief(t);
-    count += repeat(t, false, linear, alpha);
-    check_time(deadline);
+  void pre_update(int t0, int t1, double alpha, bool linear) {  // solver._pre_update_range over t0..t1-1
+    const int n = n_;
+    for (int t = t0; t < t1; ++t) {
+      MapV xh(xhat_ + t * n, n);
+      xh = (1 - alpha) * xh + alpha * CMapV(b_ + t * n, n);
+      clamp(xhat_ + t * n);
+    }
+    for (int t = t0; t < t1; ++t) tasks(t);
+    if (!linear) {
+      linearize(0);
+      for (int t = t0; t < t1; ++t) linearize(t);
+    }
   }
-  fwd(T_, identity_A);
-  belief(T_);
-  return count;
-}
 
-// ---------------------------------------------------------------------------------------------- cost
-double Sweeper::cost(const double* X, std::vector<double>& parts, bool linear) {
-  const int n = n_;
-  parts.assign(terms_.size() + 1, 0.0);
-  Vec phi;
-  for (size_t i = 0; i < terms_.size(); ++i) {
-    const Term& term = terms_[i];
+  int forward_sweep(bool cold, double alpha, bool linear, bool identity_A, double deadline) override {
+    const int n = n_;
+    identity_model_ = identity_A;
+    std::copy(R_, R_ + (T_ + 1) * n * n, Rb_.begin());
+    std::copy(r_, r_ + (T_ + 1) * n, rb_.begin());
+    if (!cold) pre_update(1, T_ + 1, alpha, linear);
+    int count = 0;
+    for (int t = 1; t <= T_; ++t) {
+      fwd(t, identity_A);
+      if (cold) {
+        Vec rhs = CMapV(sinv_ + t * n, n);
+        Mat S = CMapM(Sinv_ + t * n * n, n, n);
+        llt_solve(S, rhs);
+        MapV(xhat_ + t * n, n) = rhs;
+        clamp(xhat_ + t * n);
+        tasks(t);
+        if (!linear) linearize(t);
+      }
+      if (!linear) bwd(t, true);
+      belief(t);
+      count += repeat(t, true, linear, alpha);
+      check_time(deadline);
+    }
+    return count;
+  }
+
+  int backward_sweep(double alpha, bool linear, bool identity_A, double deadline) override {
+    identity_model_ = identity_A;
+    pre_update(1, bounded_ ? T_ + 1 : T_, alpha, linear);
+    int count = 0;
+    for (int t = T_ - 1; t >= 1; --t) {
+      bwd(t, false);
+      belief(t);
+      count += repeat(t, false, linear, alpha);
+      check_time(deadline);
+    }
+    fwd(T_, identity_A);
+    belief(T_);
+    return count;
+  }
+
+  // -------------------------------------------------------------------------------------------- cost
+  double cost(const double* X, std::vector<double>& parts, bool linear) override {
+    const int n = n_, m = m_;
+    parts.assign(terms_.size() + 1, 0.0);
+    PVec phi;
+    for (size_t i = 0; i < terms_.size(); ++i) {
+      const Term& term = terms_[i];
+      double c = 0.0;
+      for (int t = 0; t <= T_; ++t) {
+        task_phi(term, X + t * n, phi, nullptr);
+        c += term.rho(t) * (term.target.row(t).transpose() - phi).squaredNorm();
+      }
+      parts[i] = c;
+    }
+    // Problem.transition_cost: d_t^T (Q + B H^-1 B^T)^-1 d_t with the model's plain linearisation
     double c = 0.0;
-    for (int t = 0; t <= T_; ++t) {
-      task_phi(term, X + t * n, t, phi, nullptr);
-      c += term.rho(t) * (term.target.row(t).transpose() - phi).squaredNorm();
-    }
-    parts[i] = c;
-  }
-  // Problem.transition_cost: d_t^T (Q + B H^-1 B^T)^-1 d_t with the model's plain linearisation
-  double c = 0.0;
-  Mat Winv;
-  for (int t = 0; t < T_; ++t) {
-    Eigen::Map<const Eigen::VectorXd> x(X + t * n, n), x1(X + (t + 1) * n, n);
-    Mat A(n, n), B(n, m_);
+    Mat Winv(n, n), A(n, n);
+    BMat B(n, m);
     Vec a(n);
-    model_at(X + t * n, A, a, B);
-    if (!linear || t == 0) Winv = (Q_ + B * Hinv_ * B.transpose()).partialPivLu().inverse();
-    Vec d = x1 - (A * x + a);
-    c += d.dot(Winv * d);
+    for (int t = 0; t < T_; ++t) {
+      model_at(X + t * n, A, a, B);
+      if (!linear || t == 0) {
+        BMat BH = B * Hinv_;
+        Mat W = Q_ + BH * B.transpose();
+        Winv = W.partialPivLu().inverse();
+      }
+      Vec d = CMapV(X + (t + 1) * n, n) - (A * CMapV(X + t * n, n) + a);
+      c += d.dot(Winv * d);
+    }
+    parts.back() = c;
+    double total = 0.0;
+    for (double p : parts) total += p;
+    return total;
   }
-  parts.back() = c;
-  double total = 0.0;
-  for (double p : parts) total += p;
-  return total;
+
+ private:
+  bool identity_model_ = false;
+  bool constant_cached_ = false;  // constant model without control bounds: W^-1, E, A^T E computed once
+  Mat A0_, Q_, Winv0_, E0_, AtE0_;
+  BMat B0_;
+  CMat H_, Hinv_;
+  Vec a0_, xlo_, xhi_;
+  CVec ulo_, uhi_;
+  double *Sinv_ = nullptr, *sinv_ = nullptr, *Vinv_ = nullptr, *vinv_ = nullptr, *R_ = nullptr, *r_ = nullptr;
+  double *A_ = nullptr, *a_ = nullptr, *B_ = nullptr, *Winv_ = nullptr, *E_ = nullptr, *ET_ = nullptr;
+  double *AtE_ = nullptr, *b_ = nullptr, *xhat_ = nullptr;
+  std::vector<double> Rb_, rb_;  // R, r at the start of a forward sweep
+};
+
+}  // namespace
+
+std::unique_ptr<Sweeper> Sweeper::create(int n, int m, int T) {
+  if (n < 1 || n > NMAX || m < 1 || m > NMAX) throw std::invalid_argument("state/control dimension out of range");
+  if (n == 9) return std::make_unique<SweeperN<9>>(n, m, T);
+  if (n == 4) return std::make_unique<SweeperN<4>>(n, m, T);
+  return std::make_unique<SweeperN<Eigen::Dynamic>>(n, m, T);
 }
 
 }  // namespace agsim_aico
