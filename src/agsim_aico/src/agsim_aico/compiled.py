@@ -193,12 +193,13 @@ class CompiledAICO(_solver.AICO):
         return np.inf if self.deadline is None else self.deadline
 
     def _run(self, fn, *args):
-        try:
+        try:  # (_core.NotPositiveDefinite is a numpy LinAlgError: the solver's handler reports it)
             return fn(*args)
-        except _core.NotPositiveDefinite as e:
-            raise np.linalg.LinAlgError(str(e)) from None
         except _core.TimeUp:
             raise _solver._TimeUp() from None
+
+    def _covariances(self, Bprec):
+        return _core.spd_inverses(np.ascontiguousarray(Bprec))
 
     def _result(self, *args):
         res = super()._result(*args)
@@ -218,7 +219,7 @@ class CompiledAICO(_solver.AICO):
         if R is not self.R or r is not self.r:
             return super()._bwd(t, R, r)
         self._bind()
-        self._run(self.core.bwd, int(t), False)
+        self.core.bwd(int(t), False)  # (the warm start's loop: one cheap call per step)
 
     def _forward_sweep(self, cold):
         self._bind()

@@ -361,6 +361,17 @@ class AICO:
                 "Vinv": self.Vinv.copy(), "vinv": self.vinv.copy(), "R": self.R.copy(), "r": self.r.copy(),
                 "xhat": self.xhat.copy()}
 
+    def _covariances(self, Bprec):
+        """B_t^-1 of the belief precisions (NaN where one is not positive definite)."""
+        eye = np.eye(self.n)
+        cov = np.full_like(Bprec, np.nan)
+        for t in range(len(Bprec)):
+            try:
+                cov[t] = spd_solve(Bprec[t], eye)
+            except np.linalg.LinAlgError:
+                pass
+        return cov
+
     def _result(self, best, hist, times, alphas, sweeps, status, reason):
         P = self.problem
         raw = best["b"]
@@ -380,14 +391,7 @@ class AICO:
             if bad:
                 status = "not_converged"
                 reason = "stationary but violates " + ", ".join(bad)
-        Bprec = best["Sinv"] + best["Vinv"] + best["R"]
-        eye = np.eye(self.n)
-        cov = np.full_like(Bprec, np.nan)
-        for t in range(len(Bprec)):
-            try:
-                cov[t] = spd_solve(Bprec[t], eye)
-            except np.linalg.LinAlgError:
-                pass
+        cov = self._covariances(best["Sinv"] + best["Vinv"] + best["R"])
         cost, parts = P.cost(X) if np.all(np.isfinite(X)) else (np.inf, {})
         msgs = {k: best[k] for k in ("Sinv", "sinv", "Vinv", "vinv", "R", "r", "xhat")}
         return Result(trajectory=X, covariances=cov, controls=m.controls(X), cost=cost, cost_parts=parts,

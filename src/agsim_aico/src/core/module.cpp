@@ -4,6 +4,8 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <limits>
+
 #include "agsim_aico/core.hpp"
 
 namespace py = pybind11;
@@ -34,8 +36,33 @@ Term make_term(Term::Kind kind, int dim, const RowMat& target, const Eigen::Vect
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "Compiled AICO sweeps (C++17, Eigen, orocos KDL): see agsim_aico.compiled";
-  py::register_exception<agsim_aico::NotPositiveDefinite>(m, "NotPositiveDefinite", PyExc_ArithmeticError);
+  // a numpy LinAlgError, so that the solver's own handler reports it as a numerical failure
+  py::register_exception<agsim_aico::NotPositiveDefinite>(
+      m, "NotPositiveDefinite", py::module_::import("numpy.linalg").attr("LinAlgError").ptr());
   py::register_exception<agsim_aico::TimeUp>(m, "TimeUp", PyExc_RuntimeError);
+
+  m.def(
+      "spd_inverses",
+      [](Arr M) {
+        if (M.ndim() != 3 || M.shape(1) != M.shape(2)) throw std::invalid_argument("M must be (N, n, n)");
+        const py::ssize_t N = M.shape(0), n = M.shape(1);
+        Arr out({N, n, n});
+        const double* in = M.data();
+        double* o = out.mutable_data();
+        for (py::ssize_t t = 0; t < N; ++t) {
+          Eigen::Map<const RowMat> A(in + t * n * n, n, n);
+          Eigen::Map<RowMat> C(o + t * n * n, n, n);
+          Eigen::LLT<Eigen::MatrixXd> llt{Eigen::MatrixXd(A)};
+          bool ok = llt.info() == Eigen::Success;
+          for (py::ssize_t i = 0; ok && i < n; ++i) ok = llt.matrixLLT()(i, i) > 0.0;
+          if (ok)
+            C = llt.solve(Eigen::MatrixXd::Identity(n, n));
+          else
+            C.setConstant(std::numeric_limits<double>::quiet_NaN());
+        }
+        return out;
+      },
+      "Inverses of the SPD matrices M[t] (N, n, n) by Cholesky; NaN where one is not positive definite");
 
   py::class_<Chain, std::shared_ptr<Chain>>(m, "Chain")
       .def(py::init<>())

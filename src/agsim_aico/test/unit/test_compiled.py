@@ -33,6 +33,9 @@ def assert_same(prob, init=None, **opts):
     assert rc.status == rn.status, (rc.reason, rn.reason)
     assert rel_diff(rc.trajectory, rn.trajectory) < REL, rel_diff(rc.trajectory, rn.trajectory)
     assert abs(rc.cost - rn.cost) <= REL * abs(rn.cost)
+    ok = np.isfinite(rn.covariances)
+    assert np.array_equal(ok, np.isfinite(rc.covariances))
+    assert rel_diff(rc.covariances[ok], rn.covariances[ok]) < 1e-6  # B_t^-1 of precisions up to 1e10
     return rc, rn
 
 
@@ -177,6 +180,16 @@ def test_warm_start_after_shift(robot):
     rc, _ = assert_same(shifted, init, **d.ARM_OPTIONS)
     assert 1 <= rc.sweeps <= 3, rc.sweeps
     assert np.linalg.norm(robot.fk(rc.trajectory[-1]) - goal) < 5e-3
+
+
+def test_spd_inverses_match_numpy_and_flag_failures():
+    rng = np.random.default_rng(8)
+    M = np.array([a @ a.T + 0.1 * np.eye(5) for a in rng.standard_normal((6, 5, 5))])
+    M[3] = -np.eye(5)
+    out = compiled._core.spd_inverses(M)
+    assert np.all(np.isnan(out[3]))
+    keep = [0, 1, 2, 4, 5]
+    np.testing.assert_allclose(out[keep], np.linalg.inv(M[keep]), rtol=1e-10, atol=1e-12)
 
 
 def test_generic_model_falls_back_to_numpy():
