@@ -8,7 +8,6 @@ on this machine kind, issue 12) are printed with each line.
 """
 import os
 import statistics
-import time
 
 import numpy as np
 
@@ -31,13 +30,9 @@ class Ms(float):
 
 def _median_time(fn, runs):
     """(Ms: median CPU ms with the median wall ms, last result)."""
-    walls, cpus, out = [], [], None
-    for _ in range(runs):
-        t, c = time.perf_counter(), time.process_time()
-        out = fn()
-        cpus.append(time.process_time() - c)
-        walls.append(time.perf_counter() - t)
-    return Ms(1e3 * statistics.median(cpus), 1e3 * statistics.median(walls)), out
+    from agsim_aico.bench import measure
+    w, c, out = measure(fn, runs)
+    return Ms(1e3 * c, 1e3 * w), out
 
 
 def _pair(prob, runs, numpy_runs, init=None, **opts):

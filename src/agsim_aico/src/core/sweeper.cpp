@@ -348,6 +348,17 @@ class SweeperN : public Sweeper {
     for (const Term& term : terms_) {
       const double rho = term.rho(t);
       if (rho == 0.0) continue;
+      if (term.kind == Term::JOINT_LIMITS) {  // J = diag(active): the same sums without the 0 products
+        for (int j = 0; j < term.dim; ++j) {
+          const bool over = term.inclusive ? x(j) >= term.hi(j) : x(j) > term.hi(j);
+          const bool under = term.inclusive ? x(j) <= term.lo(j) : x(j) < term.lo(j);
+          if (!(over || under)) continue;
+          const double ph = (over ? x(j) - term.hi(j) : 0.0) + (under ? x(j) - term.lo(j) : 0.0);
+          r(j) += rho * (term.target(t, j) - ph + x(j));
+          R(j, j) += rho;
+        }
+        continue;
+      }
       task_phi(term, xp, phi, &J);
       e = term.target.row(t).transpose() - phi + J * x;
       r.noalias() += rho * (J.transpose() * e);
