@@ -207,3 +207,10 @@ def test_time_budget_stops_inside_a_sweep(robot):
     prob = arm.reach_problem(robot, robot.config.goal_position, T=d.ARM_T, h=d.ARM_H)
     res = AICO(prob, backend="compiled", time_budget=1e-5, **d.ARM_OPTIONS).solve()
     assert res.status == "not_converged" and "time budget" in res.reason
+
+
+def test_node_planner_problem_runs_compiled(robot):
+    """arm.reach (the node's and the planner's builder) has a compiled form, with the same result."""
+    prob = arm.reach(robot, robot.config.goal_position)
+    rc, _ = assert_same(prob, **d.ARM_OPTIONS)
+    assert rc.solver_backend == "compiled"
