@@ -30,6 +30,24 @@ TRACKING_JOINT_LIMIT_MARGIN = 0.1
 JOINT_LIMIT_MARGIN_RAMP = 2.0
 
 
+#: arm obstacles: hard clearance (m) of the link spheres, the hinge starts this much farther out
+CLEARANCE, COLLISION_BUFFER, COLLISION_PRECISION = 0.05, 0.02, 1e5
+
+
+def add_obstacles(prob, robot, obstacles, clearance=CLEARANCE, precision=COLLISION_PRECISION):
+    """Collision task of the arm's links with ``obstacles`` (agsim_aico.obstacles) and the hard constraint
+    'collision' (clearance of every link sphere at every step >= ``clearance``; violation in m)."""
+    from agsim_aico.obstacles import ArmCollision
+    obstacles = list(obstacles)
+    if not obstacles:
+        return prob
+    col = ArmCollision(robot, obstacles, clearance + COLLISION_BUFFER)
+    prob.add(col, np.zeros(col.dim), precision)
+    prob.constrain("collision", lambda X: float(max(0.0, clearance - np.min(col.distances(X)))), tol=1e-9)
+    prob.arm_collision, prob.clearance = col, clearance
+    return prob
+
+
 def _common(robot, q0, T, h, H, Q, batched, joint_limit_precision, tank_eps, margin=0.0):
     model = ArmKinematicModel.from_robot(robot, h=h, H=H, Q=Q)
     q0 = np.asarray(robot.config.named_states["thesis_start"] if q0 is None else q0, float)
@@ -56,11 +74,11 @@ def velocity_violation(model, X):
 
 
 def reach_problem(robot, goal, T=T_DEFAULT, h=H_STEP_DEFAULT, H=None, rho_path=1e-3, rho_final=1e3, q0=None,
-                  Q=None, batched=True, joint_limit_precision=1e5, tank_eps=None):
+                  Q=None, batched=True, joint_limit_precision=1e5, tank_eps=None, obstacles=(), clearance=CLEARANCE):
     """Target reaching (5.1.3 a/b): y*_t = goal, rho = rho_path for t < T and rho_final at T."""
     prob, ee = _common(robot, q0, T, h, H, Q, batched, joint_limit_precision, tank_eps)
     prob.add(ee, np.asarray(goal, float), reach_precision(T, rho_path, rho_final))
-    return prob
+    return add_obstacles(prob, robot, obstacles, clearance)
 
 
 #: physical-unit weights of the user-facing builders (reach, track), equal to the thesis' per-step

@@ -19,11 +19,12 @@ import numpy as np
 
 from agsim_aico import arm
 from agsim_aico.requests import REACH_TOLERANCE, judge_plan
-from agsim_aico.solver import AICO
+from agsim_aico.solver import AICO, solve_hard
 from agsim_aico.timing import retime_for_robot
 
-#: solver options of the user-facing planner (the thesis reproductions' ARM_OPTIONS)
-OPTIONS = dict(alpha=0.8, cost_tol=1e-4, x_tol=1e-3)
+#: solver options of the user-facing planner: the thesis reproductions' ARM_OPTIONS, and alpha recovers
+#: after a good sweep (with obstacles a few rising sweeps would otherwise leave alpha too small to finish)
+OPTIONS = dict(alpha=0.8, cost_tol=1e-4, x_tol=1e-3, alpha_recovery=1.5)
 RESTARTS = 8
 IK_SEED = 0
 
@@ -79,28 +80,44 @@ def ik_seeds(robot, goal, q0, count, seed=IK_SEED):
 
 def plan_reach(robot, goal, q0=None, duration=arm.T_DEFAULT * arm.H_STEP_DEFAULT, h=arm.H_STEP_DEFAULT, H=None,
                path_weight=arm.PATH_WEIGHT, goal_weight=arm.GOAL_WEIGHT, tolerance=REACH_TOLERANCE,
-               time_budget=None, restarts=RESTARTS, validate=True, problem=None, **options):
-    """Plan a reach (``arm.reach``, or a given ``problem``), restart from IK seeds if needed, retime, judge."""
+               time_budget=None, restarts=RESTARTS, validate=True, problem=None, obstacles=(),
+               clearance=arm.CLEARANCE, **options):
+    """Plan a reach (``arm.reach``, or a given ``problem``), restart from IK seeds if needed, retime, judge.
+
+    ``obstacles`` (agsim_aico.obstacles.Obstacle): the arm's links keep ``clearance`` (m) from them, a
+    hard requirement (solver.solve_hard raises the collision precision until it holds; a plan that
+    still enters the margin is not_converged, reason collision)."""
     t0 = time.perf_counter()
     goal = np.asarray(goal, float)
+    obstacles = list(obstacles)
     prob = problem or arm.reach(robot, goal, duration, h, H=H, path_weight=path_weight, goal_weight=goal_weight,
-                                q0=q0)
+                                q0=q0, obstacles=obstacles, clearance=clearance)
     opts = {**OPTIONS, **options}
+    hard = "collision" in [c.name for c in prob.constraints]
 
     def remaining():
         return None if time_budget is None else max(1e-3, time_budget - (time.perf_counter() - t0))
 
+    def run(init=None):
+        if hard:
+            prob.arm_collision.eps = clearance + arm.COLLISION_BUFFER  # each attempt starts from the builder's
+
+            def inflate(p, shortfall):
+                p.arm_collision.eps += 1.5 * shortfall
+            return solve_hard(prob, "collision", inflate, init=init, **opts, time_budget=remaining())
+        return AICO(prob, **opts, time_budget=remaining()).solve(init)
+
     def err(res):
         return float(np.linalg.norm(np.asarray(robot.fk(res.trajectory[-1])) - goal))
 
-    res = AICO(prob, **opts, time_budget=remaining()).solve()
+    res = run()
     best, attempts, sweeps = res, 1, res.sweeps
     if err(res) > tolerance or not res.converged:
         for q in ik_seeds(robot, goal, prob.x0, restarts):
             if time_budget is not None and time.perf_counter() - t0 > time_budget:
                 break
             init = np.linspace(prob.x0, q, prob.T + 1)
-            r = AICO(prob, **opts, time_budget=remaining()).solve(init)
+            r = run(init)
             attempts, sweeps = attempts + 1, sweeps + r.sweeps
             if (err(r) <= tolerance, r.converged, -r.cost) > (err(best) <= tolerance, best.converged, -best.cost):
                 best = r
@@ -108,7 +125,11 @@ def plan_reach(robot, goal, q0=None, duration=arm.T_DEFAULT * arm.H_STEP_DEFAULT
                 break
     X = best.trajectory
     t, V, A = retime_for_robot(robot, X, prob.model.h)
-    success, status, message, checks = judge_plan(robot, best, goal, t, X, V, A, tolerance, validate=validate)
+    vobs = [o.to_validator() for o in obstacles]
+    success, status, message, checks = judge_plan(robot, best, goal, t, X, V, A, tolerance, validate=validate,
+                                                  obstacles=[o for o in vobs if o is not None])
+    if hard:
+        checks["clearance"] = float(np.min(prob.arm_collision.distances(X)))
     if attempts > 1:
         message += f"; {attempts} attempts (cold start, then warm starts from IK seeds)"
     return ReachPlan(success, status, message, err(best), best, t, X, V, A, attempts, sweeps,

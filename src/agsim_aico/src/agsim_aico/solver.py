@@ -38,7 +38,8 @@ form of constrained AICO's prior (3.2.1-3.2.2) applied to states through the tas
 3.1.54). A component whose unconstrained optimum lies inside is pulled to just inside and released.
 The belief then rides the bound to within (task force) / kappa, and the clamp of the result is a
 projection by that much (reported as the violation ``raw_state_bounds``).
-If the cost of a sweep rises above the best so far, alpha is halved (down to ``alpha_min``); the
+If the cost of a sweep rises above the best so far, alpha is halved (down to ``alpha_min``), and
+with ``alpha_recovery`` > 1 it grows again by that factor after a sweep that lowers it; the
 result is the best trajectory seen, so a warm start can never end with a higher cost than it began.
 """
 import time
@@ -66,6 +67,7 @@ class Options:
     clamp: bool = True            #: clamp x_hat and the result to the model's state bounds
     flat_sweeps: int = 3          #: converged after this many sweeps in a row with relative cost change < cost_tol
     bound_tol: float = 1e-4       #: largest excess of the belief over the state bounds of a converged solve
+    alpha_recovery: float = 1.0   #: after a sweep that lowers the best cost, alpha <- min(alpha0, alpha * this)
 
 
 class AICO:
@@ -319,6 +321,7 @@ class AICO:
                 if best is None or c <= best["cost"]:
                     best = self._snapshot(c)
                     best["sweep"] = sweeps
+                    self.alpha = min(float(opt.alpha), self.alpha * opt.alpha_recovery)
                 elif opt.adaptive_damping and c > best["cost"] * (1 + 1e-9):
                     self.alpha = max(self.alpha * 0.5, opt.alpha_min)
                 flat = flat + 1 if rel < opt.cost_tol else 0
@@ -395,3 +398,32 @@ class _TimeUp(Exception):
 def solve(problem, init=None, **options):
     """Convenience: ``AICO(problem, **options).solve(init)``."""
     return AICO(problem, **options).solve(init)
+
+
+def solve_hard(problem, constraint, tighten, rounds=4, init=None, warm=True, **options):
+    """Solve, and while the hard ``constraint`` (a problem constraint name) is violated tighten the penalty
+    that stands for it and solve again warm-started from the last plan (at most ``rounds`` times): an
+    outer loop that makes a penalty (collision danger, 5.2.13) a hard requirement.
+
+    ``tighten(problem, violation)`` changes the problem (e.g. inflates the task's safety distance by the
+    shortfall); a task name instead multiplies that term's precision by 10. The result's reason says
+    how often it was tightened; ``result.tighten_rounds``. ``warm``: each round starts from the last plan
+    (else from ``init``, a cold start by default)."""
+    if isinstance(tighten, str):
+        name = tighten
+
+        def tighten(prob, _viol):
+            for term in prob.terms:
+                if term.task.name == name:
+                    term.precision = term.precision * 10.0
+    con = next(c for c in problem.constraints if c.name == constraint)
+    res = AICO(problem, **options).solve(init)
+    k = 0
+    while res.violations.get(constraint, 0.0) > con.tol and k < rounds:
+        tighten(problem, res.violations[constraint])
+        k += 1
+        res = AICO(problem, **options).solve(res.trajectory if warm else init)
+    res.tighten_rounds = k
+    if k:
+        res.reason += f"; {constraint} penalty tightened {k}x"
+    return res

@@ -24,8 +24,9 @@ def _base(start, T, h, omega_bounds, mu, gamma, obstacles, eps, Q, rho_c):
         obs = np.asarray(obstacles, float).reshape(-1, 3)
         col = CircleCollision(obs[:, :2], obs[:, 2], eps)
         prob.add(col, [0.0], rho_c)
-        # hard: no state may come closer than 90 % of the safety distance eps to an obstacle
-        prob.constrain("collision", lambda X: float(max(0.0, np.max(0.9 * eps - col.distances(X)))), tol=1e-9)
+        # hard: no state may come closer than the safety distance eps to an obstacle (issue 11: 100 %;
+        # solver.solve_hard raises the collision precision until it holds)
+        prob.constrain("collision", lambda X: float(max(0.0, np.max(eps - col.distances(X)))), tol=1e-6 * eps)
         prob.collision = col
     return prob
 

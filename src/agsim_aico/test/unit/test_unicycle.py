@@ -56,7 +56,7 @@ def test_exp9_avoids_obstacles(run, field):
     X = res.trajectory
     assert res.converged, res.reason
     dmin = prob.collision.distances(X).min(axis=0)
-    assert np.all(dmin >= 0.95 * d.EPS), dmin  # every obstacle kept at its safety distance (5 % slack)
+    assert np.all(dmin >= d.EPS * (1 - 1e-6)), dmin  # every obstacle kept at its safety distance (100 %)
     assert np.linalg.norm(X[-1, :2] - prob.goal) < 1.5
 
 

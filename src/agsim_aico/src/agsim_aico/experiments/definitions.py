@@ -17,7 +17,7 @@ import time
 import numpy as np
 
 from agsim_aico import arm, unicycle
-from agsim_aico.solver import AICO
+from agsim_aico.solver import AICO, solve_hard
 
 ARM_T, ARM_H = 100, 0.1
 ARM_OPTIONS = dict(alpha=0.8, cost_tol=1e-4, x_tol=1e-3)
@@ -72,7 +72,27 @@ def uni_reach(goal, T, omega_bounds=(-3.14, 3.14), mu=0.0, gamma=0.0, obstacles=
     opts = {**UNI_OPTIONS, **{k: kw.pop(k) for k in list(kw) if k in ("alpha", "max_sweeps", "theta", "time_budget")}}
     prob = unicycle.reach_problem(start, goal, T, omega_bounds=omega_bounds, mu=mu, gamma=gamma, obstacles=obstacles,
                                   eps=EPS, **kw)
+    if obstacles is not None and len(obstacles):  # the safety distance is hard: raise rho_2 until it holds
+        return prob, timed(_Hard(prob, opts), init)
     return prob, timed(AICO(prob, **opts), init)
+
+
+def _inflate(prob, shortfall):
+    """Inflate the collision task's safety distance by 1.5x the shortfall (the hard constraint stays at EPS)."""
+    prob.collision.eps += 1.5 * shortfall
+
+
+class _Hard:
+    """solver.solve_hard on the 'collision' constraint (outer loop inflating the task's safety distance)."""
+
+    def __init__(self, prob, opts):
+        self.prob, self.opts = prob, opts
+
+    def solve(self, init=None):
+        t = time.perf_counter()
+        res = solve_hard(self.prob, "collision", _inflate, init=init, warm=False, **self.opts)
+        res.solve_time = time.perf_counter() - t
+        return res
 
 
 def exp7():

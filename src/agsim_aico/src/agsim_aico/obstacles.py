@@ -1,0 +1,192 @@
+"""Obstacles for the arm (shape_msgs/SolidPrimitive in a world pose) and the arm's collision task.
+
+An obstacle is a primitive as shape_msgs/SolidPrimitive numbers it: BOX = 1 (dimensions [x, y, z],
+full sizes), SPHERE = 2 ([radius]), CYLINDER = 3 ([height, radius], axis z of its pose), with a pose
+(position, orientation quaternion x y z w) in the world frame. ``from_msg`` reads a SolidPrimitive and
+a geometry_msgs/Pose by duck typing (no ROS import), so the node and the planner share one world.
+
+The arm's links are covered by spheres: each URDF collision primitive of the links from the arm's
+base to the flange (a cylinder of radius r and length L by k = ceil(L / r) spheres of radius
+sqrt(r^2 + (L / 2k)^2) on its axis, which contain it; a sphere by itself). The distance of a
+sphere to an obstacle is therefore a lower bound of the link primitive's distance.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from agsim_aico.arm_tasks import box_signed_distance
+from agsim_aico.kinematics import ChainKinematics
+from agsim_aico.task import Task
+
+BOX, SPHERE, CYLINDER = 1, 2, 3  # shape_msgs/SolidPrimitive
+_NAMES = {BOX: "box", SPHERE: "sphere", CYLINDER: "cylinder"}
+_DIMS = {BOX: 3, SPHERE: 1, CYLINDER: 2}
+#: the arm's links (URDF) whose collision primitives the task covers
+ARM_LINKS = ("xystagesia10dbase_link", "xystagelink_s", "xystagelink_l", "xystagelink_e", "xystagelink_u",
+             "xystagelink_r", "xystagelink_b", "xystagelink_t")
+
+
+def quat_to_matrix(q):
+    x, y, z, w = np.asarray(q, float) / np.linalg.norm(q)
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+@dataclass
+class Obstacle:
+    type: int                      # SolidPrimitive BOX / SPHERE / CYLINDER
+    dimensions: tuple
+    position: tuple
+    orientation: tuple = (0.0, 0.0, 0.0, 1.0)
+    name: str = ""
+
+    def __post_init__(self):
+        if self.type not in _DIMS:
+            raise ValueError(f"obstacle {self.name!r}: type must be 1 (BOX), 2 (SPHERE) or 3 (CYLINDER), got "
+                             f"{self.type}")
+        dims = np.asarray(self.dimensions, float).ravel()
+        if dims.size != _DIMS[self.type] or not np.all(np.isfinite(dims)) or np.any(dims <= 0):
+            raise ValueError(f"obstacle {self.name!r}: {_NAMES[self.type]} needs {_DIMS[self.type]} finite "
+                             f"dimensions > 0, got {dims.tolist()}")
+        pos, quat = np.asarray(self.position, float).ravel(), np.asarray(self.orientation, float).ravel()
+        if pos.size != 3 or not np.all(np.isfinite(pos)):
+            raise ValueError(f"obstacle {self.name!r}: position must be 3 finite numbers")
+        if quat.size != 4 or not np.all(np.isfinite(quat)) or np.linalg.norm(quat) < 1e-9:
+            raise ValueError(f"obstacle {self.name!r}: orientation must be a finite non-zero quaternion (x, y, z, w)")
+        self.dimensions, self.position, self.orientation = tuple(dims), tuple(pos), tuple(quat / np.linalg.norm(quat))
+        self.R = quat_to_matrix(self.orientation)
+
+    @property
+    def kind(self):
+        return _NAMES[self.type]
+
+    def signed_distance(self, P):
+        """Signed distance (N,) of points P (N, 3) to the primitive (negative inside) and its gradient (N, 3)."""
+        c = np.asarray(self.position)
+        q = (np.asarray(P, float) - c) @ self.R          # in the obstacle's frame
+        if self.type == SPHERE:
+            r = np.maximum(np.linalg.norm(q, axis=1), 1e-12)
+            return r - self.dimensions[0], (q / r[:, None]) @ self.R.T
+        if self.type == BOX:
+            half = 0.5 * np.asarray(self.dimensions)
+            d, g = box_signed_distance(q, -half, half)
+            return d, g @ self.R.T
+        height, radius = self.dimensions
+        rho = np.maximum(np.linalg.norm(q[:, :2], axis=1), 1e-12)
+        dr, dz = rho - radius, np.abs(q[:, 2]) - 0.5 * height
+        er = np.zeros_like(q)
+        er[:, :2] = q[:, :2] / rho[:, None]
+        ez = np.zeros_like(q)
+        ez[:, 2] = np.sign(q[:, 2])
+        out_r, out_z = np.maximum(dr, 0.0), np.maximum(dz, 0.0)
+        dout = np.hypot(out_r, out_z)
+        g_out = (out_r[:, None] * er + out_z[:, None] * ez) / np.maximum(dout, 1e-12)[:, None]
+        g_in = np.where((dr > dz)[:, None], er, ez)
+        d = np.where(dout > 0, dout, np.maximum(dr, dz))
+        return d, np.where((dout > 0)[:, None], g_out, g_in) @ self.R.T
+
+    def to_validator(self):
+        """The validator's (axis-aligned) obstacle, or None when the pose is rotated (not expressible there)."""
+        from agsim_sim.validate.collision import Obstacle as VObstacle
+        if not np.allclose(np.abs(self.orientation[3]), 1.0, atol=1e-9):
+            return None
+        size = (self.dimensions[1], self.dimensions[0]) if self.type == CYLINDER else self.dimensions
+        return VObstacle(self.kind, self.position, tuple(size), self.name)
+
+
+def from_msg(primitive, pose, name=""):
+    """An Obstacle from a shape_msgs/SolidPrimitive and a geometry_msgs/Pose (or look-alikes)."""
+    p, o = pose.position, pose.orientation
+    quat = (o.x, o.y, o.z, o.w)
+    if all(v == 0 for v in quat):  # an unset Pose orientation means identity
+        quat = (0.0, 0.0, 0.0, 1.0)
+    return Obstacle(int(primitive.type), tuple(primitive.dimensions), (p.x, p.y, p.z), quat, name)
+
+
+def link_spheres(robot, links=ARM_LINKS):
+    """[(segment index, centre in the link frame (3,), radius)] covering the links' URDF collision primitives."""
+    from agsim_description.urdf import rpy_to_matrix
+    kin = ChainKinematics(robot.chain)
+    urdf_links = robot.urdf.links
+    out = []
+    for name in links:
+        si = kin.names.index(name)
+        link = urdf_links[name] if isinstance(urdf_links, dict) else next(lk for lk in urdf_links if lk.name == name)
+        for geo in link.collisions:
+            R0, p0 = rpy_to_matrix(geo.origin.rpy), np.asarray(geo.origin.xyz, float)
+            if geo.kind == "sphere":
+                out.append((si, p0, float(geo.size[0])))
+            elif geo.kind == "cylinder":
+                r, L = map(float, geo.size)
+                k = max(1, int(np.ceil(L / r)))
+                rad = float(np.hypot(r, L / (2 * k)))
+                for i in range(k):
+                    out.append((si, p0 + R0 @ np.array([0.0, 0.0, -L / 2 + (i + 0.5) * L / k]), rad))
+            elif geo.kind == "box":
+                half = 0.5 * np.asarray(geo.size, float)
+                out.append((si, p0, float(np.linalg.norm(half))))
+    return out
+
+
+class ArmCollision(Task):
+    """Collision danger of the arm's links with obstacles: one component per link sphere k,
+    phi_k = -s softplus((eps - d_k) / s) (a hinge min(0, d_k - eps) smoothed over ``smooth`` = s metres)
+    with d_k = min over obstacles of (signed distance of the sphere's centre minus its radius), J_k its
+    gradient through the sphere centre's Jacobian; target 0 (the danger of 5.2.13 per sphere, so each
+    sphere gets its own Gauss-Newton message; the smoothing stops the active set chattering between
+    sweeps). ``eps`` > the hard margin so that the finite precision leaves the margin intact."""
+
+    name = "arm_collision"
+
+    def __init__(self, robot, obstacles, eps, spheres=None, smooth=0.005):
+        self.kin = ChainKinematics(robot.chain)
+        self.obstacles = list(obstacles)
+        self.spheres = link_spheres(robot) if spheres is None else spheres
+        self.segs = sorted({s for s, _, _ in self.spheres})
+        self.eps, self.smooth = float(eps), float(smooth)
+        self.dim = len(self.spheres)
+        self._nj_before = np.cumsum([s[0] != "fixed" for s in self.kin.segments])
+
+    def _centres(self, Q, jac=True):
+        R, P, axes, origins, kinds = self.kin.fk_all(Q)
+        C, J = [], []
+        for si, off, _ in self.spheres:
+            c = P[:, si] + R[:, si] @ off
+            C.append(c)
+            if jac:
+                J.append(self.kin.point_jacobian(c, axes, origins, kinds, upto=int(self._nj_before[si])))
+        return np.stack(C, 1), (np.stack(J, 1) if jac else None)
+
+    def distances(self, X):
+        """(N, k) clearance of each link sphere to the nearest obstacle (m; negative: penetration)."""
+        X = np.atleast_2d(X)
+        if not self.obstacles:
+            return np.full((len(X), self.dim), np.inf)
+        C, _ = self._centres(X, jac=False)
+        flat = C.reshape(-1, 3)
+        d = np.min([ob.signed_distance(flat)[0] for ob in self.obstacles], axis=0).reshape(len(X), -1)
+        return d - np.array([r for _, _, r in self.spheres])
+
+    def active(self, X, ts):
+        return bool(self.obstacles) and bool(np.any(self.distances(X[ts]) < self.eps + 30.0 * self.smooth))
+
+    def evaluate(self, X, ts):
+        N, n = len(ts), X.shape[1]
+        phi, J = np.zeros((N, self.dim)), np.zeros((N, self.dim, n))
+        if not self.obstacles:
+            return phi, J
+        C, JC = self._centres(X[ts])
+        flat = C.reshape(-1, 3)
+        ds, gs = zip(*[ob.signed_distance(flat) for ob in self.obstacles])
+        ds, gs = np.stack(ds), np.stack(gs)
+        k = np.argmin(ds, axis=0)
+        idx = np.arange(flat.shape[0])
+        d = ds[k, idx].reshape(N, -1) - np.array([r for _, _, r in self.spheres])
+        g = gs[k, idx].reshape(N, -1, 3)
+        z = (self.eps - d) / self.smooth
+        act = z > -30.0
+        phi = np.where(act, -self.smooth * np.logaddexp(0.0, z), 0.0)   # -s softplus((eps - d) / s)
+        sig = np.where(act, 0.5 * (1.0 + np.tanh(0.5 * z)), 0.0)
+        J = (sig[..., None] * np.einsum("tki,tkin->tkn", g, JC))
+        return phi, J
