@@ -10,13 +10,13 @@ from agsim_aico.unicycle_model import UnicycleModel
 from agsim_aico.unicycle_tasks import CircleCollision, OmegaBound, position_task, speed_task
 
 
-def _base(start, T, h, omega_bounds, mu, gamma, obstacles, eps, Q, rho_c):
+def _base(start, T, h, omega_bounds, mu, gamma, obstacles, eps, Q, rho_c, rho_speed=None):
     w_lo, w_hi = omega_bounds
     # the omega bound y_4 (cost rho_4 y_4^2, y_4 in rad/s) enters the transition as a bounded control prior
     model = UnicycleModel(h=h, mu=mu, gamma=gamma, Q=Q, u_bounds=([w_lo], [w_hi]), bound_precision=rho_c)
     x0 = np.asarray(start, float)
     prob = Problem(model, x0, T)
-    prob.add(speed_task(), [x0[3]], rho_c)
+    prob.add(speed_task(), [x0[3]], rho_c if rho_speed is None else rho_speed)
     prob.add(OmegaBound(h, w_lo, w_hi), [0.0], rho_c)
     prob.constrain("omega_bound", lambda X: omega_violation(X, h, w_lo, w_hi), tol=1e-3 * max(abs(w_lo), abs(w_hi)))
     prob.constrain("speed", lambda X: float(np.max(np.abs(X[:, 3] - x0[3]))), tol=1e-2 * abs(x0[3]) + 1e-9)
@@ -38,9 +38,10 @@ def omega_violation(X, h, w_lo, w_hi):
 
 
 def reach_problem(start, goal, T, h=0.01, omega_bounds=(-3.14, 3.14), mu=0.0, gamma=0.0, obstacles=None,
-                  eps=1.0, Q=None, rho_path=1e-2, rho_final=1e2, rho_c=1e5, goal_tol=0.1):
-    """Target reaching (experiments 7-10). ``obstacles``: rows (cx, cy, radius); ``eps``: safety distance."""
-    prob = _base(start, T, h, omega_bounds, mu, gamma, obstacles, eps, Q, rho_c)
+                  eps=1.0, Q=None, rho_path=1e-2, rho_final=1e2, rho_c=1e5, goal_tol=0.1, rho_speed=None):
+    """Target reaching (experiments 7-10). ``obstacles``: rows (cx, cy, radius); ``eps``: safety distance.
+    ``rho_speed``: precision of the speed equality y_3 (default rho_c; the thesis' public code: 1e13)."""
+    prob = _base(start, T, h, omega_bounds, mu, gamma, obstacles, eps, Q, rho_c, rho_speed)
     goal = np.asarray(goal, float)
     prob.add(position_task(), goal, reach_precision(T, rho_path, rho_final))
     # soft (reported only): how far beyond goal_tol the end lies from the goal

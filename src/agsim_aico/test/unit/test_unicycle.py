@@ -94,3 +94,15 @@ def test_exp11_tracking_under_disturbance(run):
     for t in range(prob.T):
         Xd.append(prob.model.step(Xd[-1], [w_ref[t]]))
     assert np.linalg.norm(np.array(Xd)[:, :2] - ref, axis=1).max() > 2 * err.max()
+
+
+def test_exp7_both_weightings(run):
+    """Thesis text (rho_1 1e-2 for t < T) vs its public code (1e-4, speed term 1e13): both converge with the
+    speed held, end within one step's travel (1 m), and the public code's weighting ends closer to the goal."""
+    errs = {}
+    for w in d.WEIGHTINGS:
+        prob, res = run("exp7_weighted", w)
+        assert res.converged, (w, res.reason)
+        assert np.allclose(res.trajectory[:, 3], 100.0, atol=1e-2)
+        errs[w] = np.linalg.norm(res.trajectory[-1, :2] - prob.goal)
+    assert errs["public code"] < errs["thesis text"] < 1.0

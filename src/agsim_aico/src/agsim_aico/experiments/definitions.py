@@ -95,6 +95,20 @@ class _Hard:
         return res
 
 
+#: the unicycle's reaching weights: the thesis text (5.2.2: rho_1 = 1e-2 for t < T, 1e2 at T, rho_3 = 1e5)
+#: and the thesis' public code (rho_1 = 1e-4 for t < T, 1e2 at T, the speed term at 1e13)
+WEIGHTINGS = {"thesis text": dict(rho_path=1e-2, rho_final=1e2),
+              "public code": dict(rho_path=1e-4, rho_final=1e2, rho_speed=1e13)}
+
+
+def exp7_weighted(name):
+    return uni_reach((-10.0, 30.0), 91, **WEIGHTINGS[name])
+
+
+def exp8_weighted(name):
+    return uni_reach((0.0, 0.0), 110, **WEIGHTINGS[name])
+
+
 def exp7():
     return uni_reach((-10.0, 30.0), 91)
 

@@ -11,7 +11,7 @@ from agsim_aico import feedback_law, rollout
 from agsim_aico.experiments import definitions as d
 from agsim_aico.experiments import plots
 
-NAMES = ["arm1", "arm2", "arm4", "arm5", "uni7", "uni8", "uni9", "uni10", "uni11"]
+NAMES = ["arm1", "arm2", "arm4", "arm5", "uni7", "uni8", "uni9", "uni10", "uni11", "uni_claims"]
 
 
 def _row(name, prob, res, final_error, **extra):
@@ -25,7 +25,7 @@ def _row(name, prob, res, final_error, **extra):
 
 class Runner:
     def __init__(self, out):
-        self.out, self.rows, self.cache = out, [], {}
+        self.out, self.rows, self.cache, self.claims = out, [], {}, []
         os.makedirs(out, exist_ok=True)
         self._robot = None
 
@@ -177,6 +177,60 @@ class Runner:
         self._uni_row("uni11 tracking under disturbance", prob, res, max_tracking_error_m=round(float(err.max()), 4),
                       max_error_not_accounted_m=round(float(errd.max()), 4))
 
+    def _claim(self, exp, fig, claim, measured, verdict):
+        self.claims.append({"experiment": exp, "figure": fig, "claim": claim, "measured": measured, "verdict": verdict})
+
+    def uni_claims(self):
+        """Experiments 7-11 claim by claim; 7 and 8 under both weightings (thesis text, thesis' public code)."""
+        step = d.UNI_START[3] * 0.01  # m travelled per time step
+        for exp, fn, fig, claim in ((7, d.exp7_weighted, "Fig. 35", "the robot reaches the goal (exact T = 91)"),
+                                    (8, d.exp8_weighted, "Fig. 38", "reaches the goal at T = 110, bending away from "
+                                                                    "the straight line")):
+            errs = {}
+            for w in d.WEIGHTINGS:
+                prob, res = self.cached(f"uni{exp}_{w}", lambda: fn(w))
+                X = res.trajectory
+                errs[w] = float(np.linalg.norm(X[-1, :2] - prob.goal))
+                line = prob.goal - prob.x0[:2]
+                nrm = np.array([-line[1], line[0]]) / np.linalg.norm(line)
+                dev = float(np.max(np.abs((X[:, :2] - prob.x0[:2]) @ nrm)))
+                self._uni_row(f"uni{exp} weighting {w}", prob, res, max_deviation_from_line_m=round(dev, 3))
+                ok = errs[w] <= step
+                self._claim(exp, fig, f"{claim} [{w}: rho_1 {d.WEIGHTINGS[w]['rho_path']:g} for t < T]",
+                            f"final error {errs[w]:.3f} m ({res.status}, {res.sweeps} sweeps); path leaves the line "
+                            f"by up to {dev:.2f} m", ("met" if ok else "not met") + f": within one step's travel "
+                            f"({step:g} m)" + ("" if errs[w] <= 0.1 else "; not within 0.1 m"))
+            t, c = errs["thesis text"], errs["public code"]
+            self._claim(exp, fig, "which weighting reproduces it", f"public code {c:.3f} m vs thesis text {t:.3f} m",
+                        f"public code closer by {t - c:.3f} m ({t / c:.1f}x)" if c < t else
+                        f"thesis text closer by {c - t:.3f} m")
+        rows = {r["experiment"]: r for r in self.rows}
+        f9 = [r for k, r in rows.items() if k.startswith("uni9 field") and "over" not in k] + \
+            [r for k, r in rows.items() if k == "uni9 Fig. 42 field"]
+        if f9:
+            cl = min(r["min_clearance_minus_eps_m"] for r in f9) + d.EPS
+            err = max(r["final_error_m"] for r in f9)
+            ok = all(r["status"] == "converged" for r in f9) and cl >= d.EPS * (1 - 1e-6)
+            self._claim(9, "Figs. 41-42", "all trajectories reach the goal avoiding all obstacles",
+                        f"min clearance {cl:.3f} m = {100 * cl / d.EPS:.1f} % of the safety distance {d.EPS:g} m; "
+                        f"final error <= {err:.2f} m", "met" if ok else "not met")
+        over = rows.get("uni9 field over_constrained")
+        if over:
+            self._claim(9, "Fig. 41", "an over-constrained field: AICO does not converge (detected, reported)",
+                        f"{over['status']}: {over['reason'][:90]}", "met" if over["status"] == "not_converged"
+                        else "not met")
+        dist = [r for k, r in rows.items() if k.startswith("uni10")]
+        if dist:
+            err = max(r["final_error_m"] for r in dist)
+            self._claim(10, "Figs. 44-45", "the disturbance shifts the path, which re-aims and reaches the goal at T",
+                        f"final error <= {err:.3f} m under (0, -5) and (2.5, 2.5) m/s",
+                        "met" if err <= step else "not met")
+        tr = rows.get("uni11 tracking under disturbance")
+        if tr:
+            a, b = tr["max_tracking_error_m"], tr["max_error_not_accounted_m"]
+            self._claim(11, "Fig. 46", "tracking that accounts for the disturbance stays close to the reference",
+                        f"max error {a:.3f} m vs {b:.3f} m not accounted", "met" if a < b else "not met")
+
     def write_table(self):
         with open(os.path.join(self.out, "results.json"), "w") as f:
             json.dump(self.rows, f, indent=1)
@@ -187,6 +241,13 @@ class Runner:
             viol = ", ".join(f"{k} {v:g}" for k, v in r["violations"].items()) or "none"
             other = ", ".join(f"{k} {v}" for k, v in r.items() if k not in cols + ["violations", "reason"])
             lines.append("| " + " | ".join(str(r[c]) for c in cols) + f" | {viol} | {other} |")
+        if self.claims:
+            with open(os.path.join(self.out, "claims.json"), "w") as f:
+                json.dump(self.claims, f, indent=1)
+            lines += ["", "## Unicycle, claim by claim", "",
+                      "| experiment | figure | thesis claim | measured | verdict |", "|---|---|---|---|---|"]
+            lines += [f"| {c['experiment']} | {c['figure']} | {c['claim']} | {c['measured']} | {c['verdict']} |"
+                      for c in self.claims]
         with open(os.path.join(self.out, "results.md"), "w") as f:
             f.write("# AICO experiments (thesis Ch. V)\n\n" + "\n".join(lines) + "\n")
         return "\n".join(lines)
