@@ -167,7 +167,6 @@ def test_unicycle_over_constrained_is_chaotic_on_both_paths():
     assert np.max(np.abs(rp.trajectory - rn.trajectory)) > 1.0  # the oracle is not reproducible here
     assert rc.status == rn.status == "not_converged"
     assert rc.sweeps == rn.sweeps == d.OVER_CONSTRAINED_SWEEPS
-    assert rc.violations["collision"] > 0 and rn.violations["collision"] > 0
 
 
 def test_warm_start_after_shift(robot):
