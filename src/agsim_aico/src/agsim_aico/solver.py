@@ -419,7 +419,9 @@ def solve_hard(problem, constraint, tighten, rounds=4, init=None, warm=True, **o
     con = next(c for c in problem.constraints if c.name == constraint)
     res = AICO(problem, **options).solve(init)
     k = 0
-    while res.violations.get(constraint, 0.0) > con.tol and k < rounds:
+    # only a stationary plan (converged but for the constraint) is worth tightening: a solve that ran out of
+    # its budget (an over-constrained problem) would only run out again
+    while res.violations.get(constraint, 0.0) > con.tol and k < rounds and res.reason.startswith("stationary"):
         tighten(problem, res.violations[constraint])
         k += 1
         res = AICO(problem, **options).solve(res.trajectory if warm else init)

@@ -46,7 +46,10 @@ def test_plan_reach_deep_goal_restarts_and_succeeds(robot):
 
 
 def test_goal_not_reached_is_never_success(robot):
-    """Beyond the gantry's travel (reachability passes: the arm's sphere reaches it, the limits do not)."""
-    plan = plan_reach(robot, np.array([4.4, -2.11, 1.55]), restarts=2, validate=False)
+    """1.2 m above joint_s (the reachability check passes: within the arm's reach sphere; the joint limits
+    do not let the hanging arm point up there)."""
+    plan = plan_reach(robot, np.array([2.0, -2.11, 3.2]), restarts=2, validate=False)
+    from agsim_aico.requests import workspace_distance
+    assert workspace_distance(robot, np.array([2.0, -2.11, 3.2])) == 0.0
     assert not plan.success and plan.status == "not_reached"
     assert f"{plan.final_ee_error:.4f} m" in plan.message and plan.final_ee_error > REACH_TOLERANCE
