@@ -16,7 +16,8 @@ def test_sweep_budget_reports_not_converged(robot):
 
 def test_time_budget_never_hangs():
     prob, _ = d.uni_reach((-10.0, 30.0), 100, obstacles=d.FIELDS["over_constrained"], max_sweeps=2)
-    res = AICO(prob, max_sweeps=10 ** 6, time_budget=0.3).solve()
+    # never stationary (cost_tol 0): only the budget can stop it, however fast the sweeps are
+    res = AICO(prob, max_sweeps=10 ** 6, time_budget=0.3, cost_tol=0.0, flat_sweeps=10 ** 6).solve()
     assert res.status == "not_converged" and "time budget" in res.reason
     assert res.solve_time < 3.0
 
