@@ -22,11 +22,24 @@ forward message and belief at T are refreshed from the final x_hat_{T-1} (so the
 returned trajectory is consistent), and with bounded controls x_hat_T follows b_T in the backward
 sweep too (the active set of step T-1 reads it).
 
-Stopping rules, checked after every sweep: converged when the relative cost change is below
-``cost_tol`` and the largest change of the trajectory below ``x_tol`` (after ``min_sweeps``); not
-converged when the sweep budget or the time budget runs out, or on a numerical failure. A stationary
-trajectory that violates a hard constraint of the problem is also reported as not converged.
-If the cost of a sweep rises above the best so far, alpha is halved (down to ``alpha_min``); the
+Stopping rules, checked after every sweep (after ``min_sweeps``): converged when the relative cost
+change is below ``cost_tol`` and the largest change of the trajectory below ``x_tol``, or when the
+relative cost change has stayed below ``cost_tol`` for ``flat_sweeps`` sweeps in a row (a flat cost:
+the trajectory may still drift along a direction the cost does not see, e.g. the arm's redundancy,
+but no sweep improves it); not converged when the sweep budget or the time budget runs out, or on a
+numerical failure. A stationary trajectory that violates a hard constraint of the problem, or whose
+belief lies more than ``bound_tol`` outside the state bounds (so the final clamp would move the plan),
+is also reported as not converged, with the reason.
+
+State bounds (joint limits) and clamping: x_hat is projected onto the bounds before the tasks are
+evaluated, and the joint-limit task (task.JointLimits) is active on a component that is at or beyond
+its bound, so at a clamped point it pulls b_t onto the bound with its precision kappa: the active-set
+form of constrained AICO's prior (3.2.1-3.2.2) applied to states through the task message (3.1.53-
+3.1.54). A component whose unconstrained optimum lies inside is pulled to just inside and released.
+The belief then rides the bound to within (task force) / kappa, and the clamp of the result is a
+projection by that much (reported as the violation ``raw_state_bounds``).
+If the cost of a sweep rises above the best so far, alpha is halved (down to ``alpha_min``), and
+with ``alpha_recovery`` > 1 it grows again by that factor after a sweep that lowers it; the
 result is the best trajectory seen, so a warm start can never end with a higher cost than it began.
 """
 import time
@@ -52,6 +65,10 @@ class Options:
     adaptive_damping: bool = True
     alpha_min: float = 1.0 / 128
     clamp: bool = True            #: clamp x_hat and the result to the model's state bounds
+    flat_sweeps: int = 3          #: converged after this many sweeps in a row with relative cost change < cost_tol
+    bound_tol: float = 1e-4       #: largest excess of the belief over the state bounds of a converged solve
+    alpha_recovery: float = 1.0   #: after a sweep that lowers the best cost, alpha <- min(alpha0, alpha * this)
+    backend: str = "auto"         #: "auto" (compiled core when the problem has one), "numpy", "compiled"
 
 
 class AICO:
@@ -246,6 +263,13 @@ class AICO:
 
     # ------------------------------------------------------------------------------------------
     def solve(self, init=None):
+        # -- compiled-core dispatch (agsim_aico.compiled; the numpy path below is its oracle) --------
+        if type(self) is AICO and self.opt.backend != "numpy":
+            from agsim_aico.compiled import for_solver
+            fast = for_solver(self)
+            if fast is not None:
+                return fast.solve(init)
+        # -- end of dispatch ----------------------------------------------------------------------
         P, opt = self.problem, self.opt
         m, T, n = P.model, P.T, P.model.n
         self.T, self.n = T, n
@@ -285,7 +309,7 @@ class AICO:
             alphas.append(self.alpha)
             best = self._snapshot(c0)
         prev_b = self.b.copy()
-        sweeps = 0
+        sweeps = flat = 0
         try:
             while True:
                 self._forward_sweep(cold=(sweeps == 0 and not warm))
@@ -305,11 +329,18 @@ class AICO:
                 if best is None or c <= best["cost"]:
                     best = self._snapshot(c)
                     best["sweep"] = sweeps
+                    self.alpha = min(float(opt.alpha), self.alpha * opt.alpha_recovery)
                 elif opt.adaptive_damping and c > best["cost"] * (1 + 1e-9):
                     self.alpha = max(self.alpha * 0.5, opt.alpha_min)
+                flat = flat + 1 if rel < opt.cost_tol else 0
                 if sweeps >= opt.min_sweeps and rel < opt.cost_tol and dx < opt.x_tol:
                     status = "converged"
                     reason = f"relative cost change {rel:.2g} < {opt.cost_tol:g} and trajectory change {dx:.2g}"
+                    break
+                if sweeps >= opt.min_sweeps and flat >= opt.flat_sweeps:
+                    status = "converged"
+                    reason = (f"cost flat: relative cost change < {opt.cost_tol:g} for {flat} sweeps "
+                              f"(last {rel:.2g}; trajectory change {dx:.2g})")
                     break
                 if sweeps >= opt.max_sweeps:
                     reason = (f"sweep budget {opt.max_sweeps} exhausted: relative cost change {rel:.2g}, "
@@ -333,6 +364,17 @@ class AICO:
                 "Vinv": self.Vinv.copy(), "vinv": self.vinv.copy(), "R": self.R.copy(), "r": self.r.copy(),
                 "xhat": self.xhat.copy()}
 
+    def _covariances(self, Bprec):
+        """B_t^-1 of the belief precisions (NaN where one is not positive definite)."""
+        eye = np.eye(self.n)
+        cov = np.full_like(Bprec, np.nan)
+        for t in range(len(Bprec)):
+            try:
+                cov[t] = spd_solve(Bprec[t], eye)
+            except np.linalg.LinAlgError:
+                pass
+        return cov
+
     def _result(self, best, hist, times, alphas, sweeps, status, reason):
         P = self.problem
         raw = best["b"]
@@ -344,19 +386,15 @@ class AICO:
             viol["state_bounds"] = float(max(0.0, np.max(X - m.upper), np.max(m.lower - X)))
         viol.update(P.violations(X))
         if status == "converged":
-            bad = [c for c in P.constraints if c.hard and viol[c.name] > c.tol]
+            bad = [f"{c.name} ({viol[c.name]:.3g} > {c.tol:g})" for c in P.constraints
+                   if c.hard and viol[c.name] > c.tol]
+            if viol.get("raw_state_bounds", 0.0) > self.opt.bound_tol:
+                bad.append(f"state bounds (the belief exceeds them by {viol['raw_state_bounds']:.3g} > "
+                           f"{self.opt.bound_tol:g}; the clamp moves the plan)")
             if bad:
                 status = "not_converged"
-                reason = "stationary but violates " + ", ".join(
-                    f"{c.name} ({viol[c.name]:.3g} > {c.tol:g})" for c in bad)
-        Bprec = best["Sinv"] + best["Vinv"] + best["R"]
-        eye = np.eye(self.n)
-        cov = np.full_like(Bprec, np.nan)
-        for t in range(len(Bprec)):
-            try:
-                cov[t] = spd_solve(Bprec[t], eye)
-            except np.linalg.LinAlgError:
-                pass
+                reason = "stationary but violates " + ", ".join(bad)
+        cov = self._covariances(best["Sinv"] + best["Vinv"] + best["R"])
         cost, parts = P.cost(X) if np.all(np.isfinite(X)) else (np.inf, {})
         msgs = {k: best[k] for k in ("Sinv", "sinv", "Vinv", "vinv", "R", "r", "xhat")}
         return Result(trajectory=X, covariances=cov, controls=m.controls(X), cost=cost, cost_parts=parts,
@@ -372,3 +410,34 @@ class _TimeUp(Exception):
 def solve(problem, init=None, **options):
     """Convenience: ``AICO(problem, **options).solve(init)``."""
     return AICO(problem, **options).solve(init)
+
+
+def solve_hard(problem, constraint, tighten, rounds=4, init=None, warm=True, **options):
+    """Solve, and while the hard ``constraint`` (a problem constraint name) is violated tighten the penalty
+    that stands for it and solve again warm-started from the last plan (at most ``rounds`` times): an
+    outer loop that makes a penalty (collision danger, 5.2.13) a hard requirement.
+
+    ``tighten(problem, violation)`` changes the problem (e.g. inflates the task's safety distance by the
+    shortfall); a task name instead multiplies that term's precision by 10. The result's reason says
+    how often it was tightened; ``result.tighten_rounds``. ``warm``: each round starts from the last plan
+    (else from ``init``, a cold start by default)."""
+    if isinstance(tighten, str):
+        name = tighten
+
+        def tighten(prob, _viol):
+            for term in prob.terms:
+                if term.task.name == name:
+                    term.precision = term.precision * 10.0
+    con = next(c for c in problem.constraints if c.name == constraint)
+    res = AICO(problem, **options).solve(init)
+    k = 0
+    # only a stationary plan (converged but for the constraint) is worth tightening: a solve that ran out of
+    # its budget (an over-constrained problem) would only run out again
+    while res.violations.get(constraint, 0.0) > con.tol and k < rounds and res.reason.startswith("stationary"):
+        tighten(problem, res.violations[constraint])
+        k += 1
+        res = AICO(problem, **options).solve(res.trajectory if warm else init)
+    res.tighten_rounds = k
+    if k:
+        res.reason += f"; {constraint} penalty tightened {k}x"
+    return res

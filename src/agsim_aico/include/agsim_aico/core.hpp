@@ -1,0 +1,144 @@
+// Compiled AICO sweeps (agsim_aico._core): the per-time-step kernels of agsim_aico/solver.py.
+//
+// The solver's arrays stay numpy arrays owned by the Python solver object; the Sweeper works on
+// them in place (row-major (T+1, n, n) and (T+1, n) buffers), so the Python outer loop (stopping
+// rules, best-sweep snapshot, result) is the numpy path's own code.
+#pragma once
+
+#include <Eigen/Dense>
+#include <kdl/chain.hpp>
+#include <kdl/chainfksolverpos_recursive.hpp>
+#include <kdl/chainjnttojacsolver.hpp>
+
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace agsim_aico {
+
+constexpr int NMAX = 12;  // largest state dimension of the compiled path (the arm has 9, the unicycle 4)
+
+using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using Jac3 = Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::ColMajor, 3, NMAX>;  // position Jacobian, no heap
+
+struct NotPositiveDefinite : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+struct TimeUp : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+/// A KDL chain with its FK and Jacobian solvers (built from the segments of a PyKDL chain).
+class Chain {
+ public:
+  /// One segment: KDL joint type (0 RotAxis .. 8 Fixed), joint origin and axis, frame to tip (4x4 row-major).
+  void add_segment(int type, const Eigen::Vector3d& origin, const Eigen::Vector3d& axis, const Eigen::Matrix4d& tip);
+  void finish();
+  int joints() const { return chain_.getNrOfJoints(); }
+  int segments() const { return chain_.getNrOfSegments(); }
+  /// Origin of segment ``upto``'s tip (all segments when upto < 0) and its position Jacobian (3 x n).
+  void point_jacobian(const double* q, int upto, Eigen::Vector3d& p, Jac3& J);
+  /// The same with KDL's ChainFkSolverPos_recursive and ChainJntToJacSolver (the reference, for tests).
+  void point_jacobian_kdl(const double* q, int upto, Eigen::Vector3d& p,
+                          Jac3& J);
+
+ private:
+  KDL::Chain chain_;
+  std::unique_ptr<KDL::ChainFkSolverPos_recursive> fk_;
+  std::unique_ptr<KDL::ChainJntToJacSolver> jac_;
+  KDL::JntArray q_;
+  KDL::Jacobian J_;
+  KDL::Frame f_;
+};
+
+/// One task term: phi(x), J(x) of a compiled task kind, with its targets (T+1, p) and precisions (T+1,).
+struct Term {
+  enum Kind { LINEAR, JOINT_LIMITS, EE_POSITION, TANK, CIRCLES } kind;
+  int dim = 0;
+  RowMat target;
+  Eigen::VectorXd rho;
+  RowMat C;               // LINEAR: phi = C x + d; CIRCLES: centres (k, 2)
+  Eigen::VectorXd d;      // LINEAR offset; CIRCLES radii
+  Eigen::VectorXd lo, hi; // JOINT_LIMITS bounds; TANK box
+  double eps = 0.0;
+  bool inclusive = false;  // JOINT_LIMITS: active at the bound too (q >= hi, q <= lo), not only beyond it
+  std::shared_ptr<Chain> chain;
+  std::vector<int> points;  // TANK: segment indices
+};
+
+/// The solver's kernels on the numpy arrays; ``create`` picks fixed-size Eigen types for n = 9 (the arm)
+/// and n = 4 (the unicycle), dynamic ones (at most NMAX) otherwise.
+class Sweeper {
+ public:
+  static std::unique_ptr<Sweeper> create(int n, int m, int T);
+  virtual ~Sweeper() = default;
+
+  // -- model: constant (A, a, B) or the unicycle; optional bounded control prior (3.2.1-3.2.2)
+  void set_constant_model(const RowMat& A, const Eigen::VectorXd& a, const RowMat& B) {
+    cA_ = A;
+    ca_ = a;
+    cB_ = B;
+  }
+  void set_unicycle(double h, double mu, double gamma) {
+    unicycle_ = true;
+    h_ = h;
+    mu_ = mu;
+    gamma_ = gamma;
+  }
+  void set_noise(const RowMat& Q, const RowMat& H, const RowMat& Hinv) {
+    cQ_ = Q;
+    cH_ = H;
+    cHinv_ = Hinv;
+  }
+  void set_control_bounds(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, double precision, double hysteresis) {
+    bounded_ = true;
+    culo_ = lo;
+    cuhi_ = hi;
+    kappa_ = precision;
+    hyst_ = hysteresis;
+  }
+  void set_state_bounds(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi) {
+    state_bounds_ = true;
+    cxlo_ = lo;
+    cxhi_ = hi;
+  }
+  void set_options(double theta, int max_repeats, double s0_precision) {
+    theta_ = theta;
+    max_repeats_ = max_repeats;
+    s0_ = s0_precision;
+  }
+  void add_term(Term term) { terms_.push_back(std::move(term)); }
+
+  /// The solver's arrays (pointers into numpy buffers, valid while bound).
+  virtual void bind(double* Sinv, double* sinv, double* Vinv, double* vinv, double* R, double* r, double* A,
+                    double* a, double* B, double* Winv, double* E, double* ET, double* AtE, double* b,
+                    double* xhat) = 0;
+
+  // -- kernels (solver.py's _linearize, _tasks, _bwd, _forward_sweep, _backward_sweep)
+  virtual void linearize(int t) = 0;
+  virtual void tasks(int t) = 0;
+  virtual void bwd(int t, bool sweep_start) = 0;  // sweep_start: R, r as at the start of the forward sweep
+  virtual int forward_sweep(bool cold, double alpha, bool linear, bool identity_A, double deadline) = 0;
+  virtual int backward_sweep(double alpha, bool linear, bool identity_A, double deadline) = 0;
+  /// Cost of trajectory X (T+1, n) as Problem.cost: per-term task costs, then the transition cost.
+  virtual double cost(const double* X, std::vector<double>& parts, bool linear) = 0;
+  /// phi (p,) and J (p, n) of term i at x.
+  virtual void task(int i, const double* x, Eigen::VectorXd& phi, RowMat& J) = 0;
+
+  int T() const { return T_; }
+  int n() const { return n_; }
+
+ protected:
+  Sweeper(int n, int m, int T) : n_(n), m_(m), T_(T) {}
+  int n_, m_, T_;
+  bool unicycle_ = false, bounded_ = false, state_bounds_ = false;
+  double h_ = 1, mu_ = 0, gamma_ = 0, kappa_ = 0, hyst_ = 0;
+  double theta_ = 0.1, s0_ = 1e10;
+  int max_repeats_ = 3;
+  RowMat cA_, cB_, cQ_, cH_, cHinv_;
+  Eigen::VectorXd ca_, culo_, cuhi_, cxlo_, cxhi_;
+  std::vector<Term> terms_;
+};
+
+}  // namespace agsim_aico
