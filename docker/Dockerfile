@@ -1,16 +1,35 @@
-# agsim in a container: Debian 12 + the same setup script that the README and CI run.
-#   docker build -f docker/Dockerfile -t agsim .
-#   docker run --rm -v "$PWD/out:/agsim/out" agsim make demo     # RViz renders offscreen (Xvfb)
-#   docker run --rm agsim make test
-FROM debian:12
+# agsim in a container: Debian 12 plus the project's own set-up (setup/setup.sh, what CI runs).
+# Stages: deps (the Debian packages of setup/debian-packages.txt), runtime (the image: the venv and
+# the catkin build), test (runs `make test`; built only on request, never part of the image).
+#   make image        # tools/image.sh: docker if an engine answers, else podman; prints the size
+#   make image-test   # the same, then the test stage
+# By hand (docker/README.md): docker build --secret id=ca,src=/etc/ssl/certs/ca-certificates.crt \
+#   -f docker/Dockerfile --target runtime -t agsim .
+ARG BASE=debian:12
+FROM ${BASE} AS deps
 ENV DEBIAN_FRONTEND=noninteractive LANG=C.UTF-8
-RUN apt-get update && apt-get install -y --no-install-recommends make git ca-certificates sudo \
-    && rm -rf /var/lib/apt/lists/*
 WORKDIR /agsim
-# packages first, so editing the source does not redo the apt layer
-COPY setup/debian-packages.txt setup/requirements.txt /agsim/setup/
-RUN apt-get update && grep -v '^\s*#' setup/debian-packages.txt | sed '/^\s*$/d' \
-    | xargs apt-get install -y --no-install-recommends && rm -rf /var/lib/apt/lists/*
+# the package list alone first, so editing the source does not redo this layer
+COPY setup/debian-packages.txt /agsim/setup/
+RUN apt-get update \
+ && grep -v '^\s*#' setup/debian-packages.txt | sed '/^\s*$/d' \
+    | xargs apt-get install -y -q --no-install-recommends make ca-certificates \
+ && apt-get clean && rm -rf /var/lib/apt/lists/* /var/cache/debconf/*-old /var/log/apt /var/log/dpkg.log
+
+FROM deps AS runtime
+# the build context (.dockerignore keeps out .git and every build output of the host)
 COPY . /agsim
-RUN rm -rf build devel .venv out && bash setup/setup.sh
+# pip trusts the host's certificate authorities (build secret "ca"), keeps no download cache
+RUN --mount=type=secret,id=ca \
+    if [ -f /run/secrets/ca ]; then export PIP_CERT=/run/secrets/ca; fi \
+ && PIP_NO_CACHE_DIR=1 bash setup/setup.sh \
+ && rm -rf /root/.cache /tmp/*
+# setup/env.sh for every command: devel space, venv, and a ROS_HOSTNAME that resolves (see README)
+ENTRYPOINT ["/agsim/docker/entrypoint.sh"]
 CMD ["make", "demo"]
+
+FROM runtime AS test
+RUN make test
+
+# the default target of a plain `docker build`: the runtime image, without the tests
+FROM runtime

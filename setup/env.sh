@@ -8,3 +8,9 @@ export PATH="$AGSIM_ROOT/.venv/bin:$PATH"
 export ROS_PACKAGE_PATH="${ROS_PACKAGE_PATH:-$AGSIM_ROOT/src}:/usr/share"
 export ROSCONSOLE_FORMAT='[${severity}] [${node}]: ${message}'
 export PYTHONDONTWRITEBYTECODE=1
+# ROS nodes advertise $ROS_HOSTNAME (or $ROS_IP, else the host name). Where the host name does not
+# resolve (a container, a build step) nodes cannot reach each other: default to localhost then.
+# Set ROS_HOSTNAME or ROS_IP to a reachable name/address for several machines or containers.
+if [ -z "${ROS_HOSTNAME:-}${ROS_IP:-}" ] && ! getent hosts "$(uname -n)" >/dev/null 2>&1; then
+  export ROS_HOSTNAME=localhost
+fi
