@@ -9,9 +9,13 @@ ARG BASE=debian:12
 FROM ${BASE} AS deps
 ENV DEBIAN_FRONTEND=noninteractive LANG=C.UTF-8
 WORKDIR /agsim
-# the package list alone first, so editing the source does not redo this layer
+# the package list alone first, so editing the source does not redo this layer; no manuals,
+# documentation (copyright files stay) or message translations, as in Debian's slim images
 COPY setup/debian-packages.txt /agsim/setup/
-RUN apt-get update \
+RUN printf '%s\n' 'path-exclude /usr/share/doc/*' 'path-include /usr/share/doc/*/copyright' \
+      'path-exclude /usr/share/man/*' 'path-exclude /usr/share/info/*' 'path-exclude /usr/share/locale/*' \
+      > /etc/dpkg/dpkg.cfg.d/agsim-slim \
+ && apt-get update \
  && grep -v '^\s*#' setup/debian-packages.txt | sed '/^\s*$/d' \
     | xargs apt-get install -y -q --no-install-recommends make ca-certificates \
  && apt-get clean && rm -rf /var/lib/apt/lists/* /var/cache/debconf/*-old /var/log/apt /var/log/dpkg.log
