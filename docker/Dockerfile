@@ -33,7 +33,9 @@ ENTRYPOINT ["/agsim/docker/entrypoint.sh"]
 CMD ["make", "demo"]
 
 FROM runtime AS test
-RUN make test
+# a failing build stage leaves nothing behind: print each failing JUnit record before failing
+RUN make test || { for f in $(grep -rl '<failure' build/test_results); do echo "== $f"; \
+      grep -A25 '<failure' "$f" | head -60; done; exit 1; }
 
 # the default target of a plain `docker build`: the runtime image, without the tests
 FROM runtime

@@ -100,6 +100,7 @@ build_stage() {  # stage tag label
       --target "$1" -t "$2" . >"$log" 2>&1; then
     tail -60 "$log"
     say "stage '$1' FAILED after $(elapsed $((SECONDS - t))) (full log: ${log#"$ROOT"/})"
+    say "times (m:ss): ${TIMES[*]}"
     exit 1
   fi
   TIMES+=("$3 $(elapsed $((SECONDS - t)))")
