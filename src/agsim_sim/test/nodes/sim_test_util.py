@@ -9,7 +9,8 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from agsim_description import load_model
 from agsim_sim.execute import min_jerk, position_ik
 from agsim_msgs.srv import ResetJoints
-from control_msgs.msg import FollowJointTrajectoryAction, FollowJointTrajectoryGoal, JointTolerance
+from control_msgs.msg import (FollowJointTrajectoryAction, FollowJointTrajectoryGoal, JointTolerance,  # noqa: F401
+                              JointTrajectoryControllerState)
 
 MODEL = load_model()
 CFG = MODEL.config
