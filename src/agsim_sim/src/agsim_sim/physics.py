@@ -8,11 +8,17 @@
   to pybullet's default 0.04 (linear and angular), joint damping/friction 0 as in the URDF.
 - Torque control is real: pybullet's default velocity motors are disabled once with
   VELOCITY_CONTROL force 0, then TORQUE_CONTROL is sent every step, clamped to the URDF efforts.
+- Body wrenches (``BodyWrench``, gazebo_msgs/ApplyBodyWrench semantics): re-applied before every
+  step on sim time with applyExternalForce/Torque in WORLD_FRAME (pybullet's LINK_FRAME is the
+  link's centre-of-mass frame, not the URDF link frame), the force at the URDF link origin.
 """
 import contextlib
 import ctypes
 import os
 import sys
+
+from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 import pybullet as pb
@@ -43,6 +49,46 @@ def quiet_stdout():
             pass
         os.dup2(saved, fd)
         os.close(saved)
+
+
+@dataclass
+class BodyWrench:
+    """A wrench on one link with Gazebo's semantics (gazebo_msgs/ApplyBodyWrench).
+
+    ``force`` acts at the link's URDF origin; ``torque`` already holds ``reference_point x force``;
+    both in world axes when ``frame`` is None, else in the axes of link index ``frame`` (re-read
+    every step, as the frame moves). Active for the steps that begin in [start_ns, end_ns);
+    ``end_ns`` None: until cleared.
+    """
+    link: int
+    force: np.ndarray
+    torque: np.ndarray
+    start_ns: int
+    end_ns: Optional[int]
+    frame: Optional[int] = None
+
+    def active(self, t_ns):
+        return self.start_ns <= t_ns and (self.end_ns is None or t_ns < self.end_ns)
+
+
+def make_wrench(link, force, torque, reference_point, now_ns, dt_ns, start_ns=0, duration_ns=-1, frame=None):
+    """A BodyWrench from a request, or None when ``duration_ns`` is 0 (does nothing).
+
+    A start before ``now_ns`` starts at once; duration < 0 lasts until cleared; a duration shorter
+    than a step applies for one step. ``reference_point x force`` is added to the torque.
+    Raises ValueError for a non-finite value.
+    """
+    f = np.asarray(force, dtype=float).reshape(3)
+    tq = np.asarray(torque, dtype=float).reshape(3)
+    r = np.asarray(reference_point, dtype=float).reshape(3)
+    for name, v in (("wrench.force", f), ("wrench.torque", tq), ("reference_point", r)):
+        if not np.all(np.isfinite(v)):
+            raise ValueError(f"{name} must be finite (got {v.tolist()})")
+    if duration_ns == 0:
+        return None
+    start = max(int(start_ns), int(now_ns))
+    end = None if duration_ns < 0 else start + max(int(duration_ns), int(dt_ns))
+    return BodyWrench(int(link), f, tq + np.cross(r, f), start, end, frame)
 
 
 class Physics:
@@ -89,6 +135,8 @@ class Physics:
         self._neg_limit = -self.effort_limit
         self.tau = np.zeros(self.n)
         self.tau_requested = np.zeros(self.n)
+        self.wrenches = []          # BodyWrench list, applied by step(t_ns)
+        self.applied_wrenches = []  # (link, force (3,), torque (3,)) world axes, applied in the last step
 
     def set_gravity(self, on):
         self.gravity = bool(on)
@@ -118,7 +166,41 @@ class Physics:
         """Per joint: the last requested effort exceeded the effort limit (and was clamped)."""
         return np.abs(self.tau_requested) > self.effort_limit
 
-    def step(self):
+    def add_wrench(self, w):
+        """Schedule a BodyWrench (None: nothing)."""
+        if w is not None:
+            self.wrenches.append(w)
+
+    def clear_wrenches(self, link=None):
+        """Remove the wrenches on ``link`` (all when None); returns how many were removed."""
+        keep = [] if link is None else [w for w in self.wrenches if w.link != link]
+        n = len(self.wrenches) - len(keep)
+        self.wrenches = keep
+        return n
+
+    def _apply_wrenches(self, t_ns):
+        c, b = self.client, self.body
+        self.wrenches = [w for w in self.wrenches if w.end_ns is None or t_ns < w.end_ns]
+        applied = []
+        for w in self.wrenches:
+            if not w.active(t_ns):
+                continue
+            f, tq = w.force, w.torque
+            if w.frame is not None:
+                R = self.link_pose(w.frame)[1]
+                f, tq = R @ f, R @ tq
+            pos = self.link_pose(w.link)[0]
+            pb.applyExternalForce(b, w.link, f.tolist(), pos.tolist(), pb.WORLD_FRAME, physicsClientId=c)
+            pb.applyExternalTorque(b, w.link, tq.tolist(), pb.WORLD_FRAME, physicsClientId=c)
+            applied.append((w.link, f, tq))
+        self.applied_wrenches = applied
+
+    def step(self, t_ns=None):
+        """One physics step; ``t_ns``: the sim time the step begins at (applies the wrenches active then)."""
+        if self.wrenches and t_ns is not None:
+            self._apply_wrenches(t_ns)
+        elif self.applied_wrenches:
+            self.applied_wrenches = []
         pb.stepSimulation(physicsClientId=self.client)
 
     def contacts(self):
@@ -152,6 +234,15 @@ class Physics:
             return np.array(pb.getBasePositionAndOrientation(self.body, physicsClientId=self.client)[0])
         return np.array(pb.getLinkState(self.body, i, computeForwardKinematics=True,
                                         physicsClientId=self.client)[4])
+
+    def link_pose(self, i):
+        """(position (3,), rotation 3x3) of link index i's URDF frame in world."""
+        if i == -1:
+            p, quat = pb.getBasePositionAndOrientation(self.body, physicsClientId=self.client)
+        else:
+            st = pb.getLinkState(self.body, i, computeForwardKinematics=True, physicsClientId=self.client)
+            p, quat = st[4], st[5]
+        return np.array(p), np.array(pb.getMatrixFromQuaternion(quat)).reshape(3, 3)
 
     def close(self):
         if self.client is not None:

@@ -90,7 +90,7 @@ class Simulator:
             tau = ctrl.update(self.t, q, qd)
             self.tau_cmd = tau
             ph.apply(tau)
-            ph.step()
+            ph.step(self.t_ns)
             self.steps += 1
             self.t_ns = self.steps * self.dt_ns
             self.t = self.t_ns * 1e-9
