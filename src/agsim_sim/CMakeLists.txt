@@ -15,9 +15,11 @@ catkin_install_python(PROGRAMS scripts/validate test/validate_service_fuzz DESTI
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
   # simulator rostests (test nodes in test/nodes/)
-  catkin_install_python(PROGRAMS test/nodes/test_sim_bad_input.py test/nodes/test_sim_jtc.py
+  catkin_install_python(PROGRAMS test/nodes/test_sim_bad_input.py test/nodes/test_sim_body_wrench.py test/nodes/test_sim_jtc.py
     test/nodes/test_sim_real_time.py test/nodes/test_sim_trajectory.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
   add_rostest(test/bad_input.test)
+  # gazebo_msgs body-wrench services (disturbances)
+  add_rostest(test/body_wrench.test)
   # ros_controllers' JointTrajectoryController test cases (peer defaults; stop ramp + partial goals)
   add_rostest(test/jtc.test)
   add_rostest(test/jtc_options.test)

@@ -7,6 +7,7 @@ Gazebo + gazebo_ros_control + effort_controllers/JointTrajectoryController, as o
   (control_msgs/FollowJointTrajectory action; feedback at action_monitor_rate; contacts are on
   /sim/contacts, not in the result);
 - services /sim/reset (ResetJoints), /sim/pause, /sim/unpause (std_srvs/Empty), /sim/step;
+- body wrenches (gazebo_msgs services, also under /gazebo/): see ``wrench_service``;
 - /sim/status (agsim_msgs/SimStatus) on a WALL-clock timer (~status_rate, 1 Hz) in every state: a paused
   simulation publishes neither /clock nor /joint_states, so clients (agsim_sim.executor) judge liveness here.
 All simulation work happens in the main loop's thread; callbacks queue requests and wait for it.
@@ -164,6 +165,9 @@ class SimNode:
             self.services.append(self.validator.advertise("/sim/validate_trajectory"))
         except Exception as e:  # noqa: BLE001 - the simulator runs on without it
             rospy.logerr("agsim sim: plan validator unavailable: %s", e)
+        # body wrenches: /sim|/gazebo/apply_body_wrench, clear_body_wrenches (agsim_sim.wrench_service)
+        from agsim_sim.wrench_service import WrenchService
+        self.wrenches = WrenchService(self)
 
     # ------------------------------------------------------------------ thread hand-over
     def call(self, fn, timeout=10.0):
@@ -404,6 +408,7 @@ class SimNode:
         if s % self.js_every == 0:
             self._publish_joint_states()
             self._publish_contacts()
+            self.wrenches.publish(self._stamp())
         if s % self.state_every == 0:
             self._publish_state()
         if s % self.feedback_every == 0:
