@@ -137,6 +137,7 @@ class Physics:
         self.tau_requested = np.zeros(self.n)
         self.wrenches = []          # BodyWrench list, applied by step(t_ns)
         self.applied_wrenches = []  # (link, force (3,), torque (3,)) world axes, applied in the last step
+        self.water = None           # agsim_sim.water.Water, applied before every step when set
 
     def set_gravity(self, on):
         self.gravity = bool(on)
@@ -201,6 +202,8 @@ class Physics:
             self._apply_wrenches(t_ns)
         elif self.applied_wrenches:
             self.applied_wrenches = []
+        if self.water is not None:
+            self.water.apply(self)
         pb.stepSimulation(physicsClientId=self.client)
 
     def contacts(self):

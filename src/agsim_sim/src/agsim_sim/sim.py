@@ -20,7 +20,9 @@ class Simulator:
     """Arm-gantry simulation with its trajectory controller; time ``t`` in seconds from 0."""
 
     def __init__(self, model=None, gravity=True, dt=0.001, gravity_comp=True, gravity_comp_every=1,
-                 stop_on_path_violation=None, controller_config=None, urdf=None, contact_every=1):
+                 stop_on_path_violation=None, controller_config=None, urdf=None, contact_every=1, water=None):
+        """``water``: agsim_sim.water.WaterParams (on when ``enabled``), None = agsim_description's
+        water.yaml (off by default), False = off."""
         self.model = model or load_model(urdf)
         cfg = self.model.config
         self.joint_names = list(cfg.joint_names)
@@ -29,6 +31,12 @@ class Simulator:
         self.physics = Physics(self.joint_names, urdf=urdf, dt=dt, gravity=gravity,
                                allowed_pairs=cfg.allowed_collisions)
         self.dt_ns = int(round(self.dt * 1e9))
+        if water is None:
+            from agsim_sim.water import WaterParams
+            water = WaterParams.load()
+        if water and water.enabled:
+            from agsim_sim.water import Water
+            self.physics.water = Water(self.physics, self.model.urdf, water)
         self.limits = Limits.from_config(cfg.joint_limits, self.joint_names)
         ctrl_cfg = controller_config or cfg.controller
         self._gc_enabled = bool(gravity_comp)
