@@ -7,6 +7,24 @@ catkin_python_setup()
 
 catkin_package()
 
+# agsim_aico._core: the compiled AICO sweeps (C++17, Eigen, KDL) as a pybind11 extension. It is built
+# into the devel space's python package directory, where catkin's __init__.py relay of agsim_aico makes
+# `import agsim_aico._core` work beside the sources; agsim_aico.compiled falls back to numpy without it.
+find_package(Eigen3 REQUIRED)
+find_package(orocos_kdl REQUIRED)
+find_package(pybind11 REQUIRED)
+add_library(${PROJECT_NAME}_core MODULE src/core/module.cpp src/core/sweeper.cpp)
+target_link_libraries(${PROJECT_NAME}_core PRIVATE pybind11::module)
+pybind11_extension(${PROJECT_NAME}_core)
+include_directories(include ${catkin_INCLUDE_DIRS})
+include_directories(SYSTEM ${EIGEN3_INCLUDE_DIRS} ${orocos_kdl_INCLUDE_DIRS})
+target_link_libraries(${PROJECT_NAME}_core PRIVATE ${orocos_kdl_LIBRARIES})
+target_compile_features(${PROJECT_NAME}_core PRIVATE cxx_std_17)
+target_compile_options(${PROJECT_NAME}_core PRIVATE -O3 -Wall -Wextra)
+set_target_properties(${PROJECT_NAME}_core PROPERTIES OUTPUT_NAME _core
+  LIBRARY_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_PYTHON_DESTINATION})
+install(TARGETS ${PROJECT_NAME}_core LIBRARY DESTINATION ${CATKIN_PACKAGE_PYTHON_DESTINATION})
+
 catkin_install_python(PROGRAMS scripts/aico_node scripts/experiments scripts/bench test/test_aico_node
   test/test_aico_execute
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
