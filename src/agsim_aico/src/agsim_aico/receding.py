@@ -1,0 +1,283 @@
+"""Receding-horizon AICO (ROS-free): replan from the measured state at a rate, so the plan answers.
+
+Every cycle (``rate``, 10 Hz default) ``RecedingHorizon.plan(t, q)``:
+- disturbance estimate (from the TRACKING ERROR): ``observe`` low-pass filters the controller's joint
+  error d = q_des - q (time constant ``filter_tau``); under a constant external wrench the PD-held
+  arm settles at d = K_p^-1 J^T F, so d is the joint deflection the disturbance causes;
+- the plan starts at x0 = q + d (the reference that holds the measured pose against the disturbance)
+  and its GOAL IS CORRECTED by the predicted deflection of the tool, goal' = goal + fk(q + d) - fk(q):
+  a kinematic plan that ends at goal' leaves the pushed tool at the goal (a steady offset the plan
+  itself cannot see; the correction acts like an integral term);
+- the horizon shrinks to the goal time: T = max(min_steps, round((goal_time - t) / h)) steps of h;
+- warm start from the previous plan shifted to the new start time (sampled at t + k h, held at its end);
+- a solve slower than ``deadline`` (default 1 / rate) is discarded and counted (the last plan keeps
+  running): in a live node the cycle never blocks the controller.
+Each cycle reports solve time, sweeps, horizon, the predicted terminal error of the plan (to goal')
+and the correction. ``closed_loop`` runs it against ``agsim_sim.sim.Simulator`` with JTC replacement
+semantics; ``open_loop`` and ``feedback_law_loop`` (constrained AICO's u = o + O x, ``control``) are
+the baselines on the same run.
+"""
+import time
+from dataclasses import dataclass, field
+from typing import List
+
+import numpy as np
+
+from agsim_aico import arm
+from agsim_aico.control import feedback_law
+from agsim_aico.solver import AICO
+
+OPTIONS = dict(alpha=0.8, cost_tol=1e-4, x_tol=1e-3)   # the thesis reproductions' ARM_OPTIONS
+
+
+@dataclass
+class Cycle:
+    t: float
+    steps: int
+    solve_time: float
+    sweeps: int
+    predicted_error: float       # m, |fk(plan end) - corrected goal|
+    correction: np.ndarray       # m, goal' - goal
+    missed: bool = False
+    converged: bool = True
+
+
+@dataclass
+class Plan:
+    """Absolute times (s) and joint arrays of a plan (points after its start)."""
+    times: np.ndarray
+    positions: np.ndarray
+    velocities: np.ndarray
+
+
+class RecedingHorizon:
+    """Receding-horizon reach to ``goal`` (m, world) at ``goal_time`` (s) for an agsim_description model."""
+
+    def __init__(self, robot, goal, goal_time=10.0, h=0.1, rate=10.0, deadline=None, min_steps=2,
+                 filter_tau=0.3, correct=True, backend="auto", **options):
+        self.robot, self.goal, self.goal_time, self.h = robot, np.asarray(goal, float), float(goal_time), float(h)
+        self.rate = float(rate)
+        self.deadline = 1.0 / self.rate if deadline is None else float(deadline)
+        self.min_steps, self.filter_tau, self.correct = int(min_steps), float(filter_tau), bool(correct)
+        self.options = {**OPTIONS, "backend": backend, **options}
+        self.estimate = np.zeros(robot.n)
+        self.prev = None            # (t0, X) of the last accepted plan
+        self.cycles: List[Cycle] = []
+
+    # ------------------------------------------------------------------ disturbance estimate
+    def observe(self, error, dt):
+        """Low-pass the controller's joint error q_des - q over ``dt`` s (the disturbance estimate)."""
+        a = min(1.0, dt / self.filter_tau) if self.filter_tau > 0 else 1.0
+        self.estimate += a * (np.asarray(error, float) - self.estimate)
+
+    # ------------------------------------------------------------------ one cycle
+    def _init(self, t, T, x0):
+        if self.prev is None:
+            return None
+        t0, X = self.prev
+        ts = t + self.h * np.arange(T + 1)
+        tp = t0 + self.h * np.arange(len(X))
+        init = np.stack([np.interp(ts, tp, X[:, j]) for j in range(X.shape[1])], axis=1)
+        init[0] = x0
+        return init
+
+    def plan(self, t, q):
+        """Replan at time ``t`` from measured ``q``; returns (Cycle, Plan or None: keep the last one)."""
+        r = self.robot
+        q = np.asarray(q, float)
+        xd = q + self.estimate             # may lie past a limit the disturbance pushes a joint against
+        x0 = np.clip(xd, r.lower, r.upper)
+        corr = (np.asarray(r.fk(xd)) - np.asarray(r.fk(q))) if self.correct else np.zeros(3)
+        goal = self.goal + corr
+        T = max(self.min_steps, int(round((self.goal_time - t) / self.h)))
+        prob = arm.reach_problem(r, goal, T=T, h=self.h, q0=x0)
+        init = self._init(t, T, x0)
+        w = time.perf_counter()
+        res = AICO(prob, **self.options).solve(init)
+        dt = time.perf_counter() - w
+        X = res.trajectory
+        pred = float(np.linalg.norm(np.asarray(r.fk(X[-1])) - goal))
+        missed = dt > self.deadline
+        c = Cycle(t, T, dt, res.sweeps, pred, corr, missed, res.converged)
+        self.cycles.append(c)
+        if missed:
+            return c, None
+        self.prev = (t, X)
+        V = np.gradient(X, self.h, axis=0)
+        V[-1] = 0.0
+        return c, Plan(t + self.h * np.arange(1, T + 1), X[1:], V[1:])
+
+    def report(self):
+        """Cycle statistics: count, missed, solve time median / p95 / max (s), sweeps median."""
+        if not self.cycles:
+            return {"cycles": 0}
+        st = np.array([c.solve_time for c in self.cycles])
+        return {"cycles": len(self.cycles), "missed": sum(c.missed for c in self.cycles),
+                "solve_median": float(np.median(st)), "solve_p95": float(np.percentile(st, 95)),
+                "solve_max": float(st.max()), "sweeps_median": float(np.median([c.sweeps for c in self.cycles])),
+                "predicted_error_last": self.cycles[-1].predicted_error}
+
+
+# ---------------------------------------------------------------------------------------------- runs
+@dataclass
+class Run:
+    """One closed- or open-loop execution: EE path, final error, deviation from the nominal path."""
+    name: str
+    t: np.ndarray
+    ee: np.ndarray
+    final_error: float
+    max_deviation: float = float("nan")
+    contacts: int = 0
+    cycles: dict = field(default_factory=dict)
+
+
+def _send(sim, times, positions, velocities, stamp):
+    from agsim_sim.trajectory import JointTrajectory
+    traj = JointTrajectory.from_arrays(sim.joint_names, np.asarray(times) - stamp, positions, velocities,
+                                       stamp=stamp)
+    sim.controller.command(traj, sim.t, sim.q)
+
+
+def _record(sim, log):
+    log.append((sim.t, sim.ee_position()))
+
+
+def _finish(name, sim, log, goal, nominal=None, cycles=None):
+    t = np.array([x[0] for x in log])
+    ee = np.array([x[1] for x in log])
+    dev = float("nan")
+    if nominal is not None:
+        nt, nee = nominal
+        ref = np.stack([np.interp(t, nt, nee[:, k]) for k in range(3)], axis=1)
+        dev = float(np.max(np.linalg.norm(ee - ref, axis=1)))
+    return Run(name, t, ee, float(np.linalg.norm(ee[-1] - goal)), dev, sim.new_contacts, cycles or {})
+
+
+def nominal_plan(robot, goal, goal_time=10.0, h=0.1, q0=None, **options):
+    """Experiment 1's plan (thesis per-step weights): (problem, result)."""
+    prob = arm.reach_problem(robot, goal, T=int(round(goal_time / h)), h=h, q0=q0)
+    return prob, AICO(prob, **{**OPTIONS, **options}).solve()
+
+
+def open_loop(sim, prob, res, t_end, disturb=None, record_dt=0.05):
+    """Send the plan once at t = 0 and execute blind; ``disturb(sim)`` is called once at the start."""
+    h = prob.model.h
+    X = res.trajectory
+    V = np.gradient(X, h, axis=0)
+    V[-1] = 0.0
+    t0 = sim.t
+    _send(sim, t0 + h * np.arange(len(X)), X, V, t0)
+    return _execute(sim, t_end, disturb, record_dt, lambda: None)
+
+
+def _execute(sim, t_end, disturb, record_dt, every, period=None):
+    log = []
+    if disturb is not None:
+        disturb(sim)
+    steps = max(1, int(round(record_dt / sim.dt)))
+    next_cycle = sim.t
+    while sim.t < t_end - 1e-9:
+        if period is not None and sim.t >= next_cycle - 1e-9:
+            every()
+            next_cycle += period
+        _record(sim, log)
+        sim.step(steps)
+    _record(sim, log)
+    return log
+
+
+def closed_loop(sim, rh, t_end, disturb=None, record_dt=0.01):
+    """Run ``rh`` (RecedingHorizon) against ``sim``: each cycle plans from the measured state and sends the
+    plan to the controller (replacing the running one from its start time). The simulation waits for
+    the solve (a missed deadline keeps the last plan, as a live node would)."""
+    period = 1.0 / rh.rate
+    state = {"last": sim.t}
+
+    def cycle():
+        _, plan = rh.plan(sim.t, sim.q)
+        if plan is not None:
+            _send(sim, plan.times, plan.positions, plan.velocities, sim.t)
+
+    log = []
+    if disturb is not None:
+        disturb(sim)
+    steps = max(1, int(round(record_dt / sim.dt)))
+    next_cycle = sim.t
+    while sim.t < t_end - 1e-9:
+        if sim.t >= next_cycle - 1e-9:
+            cycle()
+            next_cycle += period
+        _record(sim, log)
+        sim.step(steps)
+        rh.observe(sim.controller.error, sim.t - state["last"])
+        state["last"] = sim.t
+    _record(sim, log)
+    return log
+
+
+def feedback_law_loop(sim, prob, res, t_end, disturb=None, record_dt=0.01):
+    """Constrained AICO's u_t = o_t + O_t x_t (agsim_aico.control) closed loop: every h the measured q
+    gives u, and the controller is sent the next waypoint q + h u (with velocity u); after T, it holds."""
+    law = feedback_law(prob, res)
+    h, T = prob.model.h, len(law.o)
+    k = {"t": 0}
+    t0 = sim.t
+
+    def every():
+        i = k["t"]
+        if i >= T:
+            return
+        u = law(i, sim.q)
+        q1 = np.clip(sim.q + h * u, prob.model.lower, prob.model.upper)
+        v = np.zeros_like(u) if i == T - 1 else u
+        _send(sim, [t0 + h * (i + 1)], [q1], [v], sim.t)
+        k["t"] = i + 1
+    return _execute(sim, t_end, disturb, record_dt, every, period=h)
+
+
+# ---------------------------------------------------------------------------------------------- scenario
+PUSH_START = 3.0
+
+
+def push(force, start=PUSH_START, duration=-1.0, link="xystagelink_t"):
+    """``disturb`` callback: a constant force (N, world) on ``link`` from ``start`` for ``duration`` s
+    (< 0: to the end), agsim_sim's body wrench (gazebo_msgs/ApplyBodyWrench semantics)."""
+    from agsim_sim.physics import make_wrench
+
+    def disturb(sim):
+        i = sim.physics.link_index[link]
+        sim.physics.add_wrench(make_wrench(i, force, [0, 0, 0], [0, 0, 0], sim.t_ns, sim.dt_ns,
+                                           int(start * 1e9), int(duration * 1e9) if duration >= 0 else -1))
+    return disturb
+
+
+def compare(robot, force, duration=-1.0, goal=None, goal_time=10.0, settle=2.0, columns=("open", "law", "rh"),
+            backend="auto", nominal=None, **rh_options):
+    """Experiment 1 under a push (``force`` N on the tool from t = 3 s for ``duration``): Run per column
+    (open loop, feedback law, receding horizon), each from the thesis start in a fresh Simulator."""
+    from agsim_sim.sim import Simulator
+    goal = np.asarray(robot.config.goal_position if goal is None else goal, float)
+    q0 = robot.config.named_states["thesis_start"]
+    prob, res = nominal or nominal_plan(robot, goal, goal_time, backend=backend)
+    t_end = goal_time + settle
+    X = res.trajectory
+    nom = (prob.model.h * np.arange(len(X)), np.array([robot.fk(x) for x in X]))
+    out = {}
+    for name in columns:
+        sim = Simulator(model=robot)
+        try:
+            sim.reset(q0)
+            disturb = push(force, duration=duration)
+            cycles = {}
+            if name == "open":
+                log = open_loop(sim, prob, res, t_end, disturb)
+            elif name == "law":
+                log = feedback_law_loop(sim, prob, res, t_end, disturb)
+            else:
+                rh = RecedingHorizon(robot, goal, goal_time, h=prob.model.h, backend=backend, **rh_options)
+                log = closed_loop(sim, rh, t_end, disturb)
+                cycles = rh.report()
+            out[name] = _finish(name, sim, log, goal, nom, cycles)
+        finally:
+            sim.close()
+    return out

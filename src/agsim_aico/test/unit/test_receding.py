@@ -1,0 +1,55 @@
+"""Receding-horizon AICO closed loop in the ROS-free simulator: experiment 1 under a 20 N push on the
+tool from t = 3 s to the end (agsim_sim body wrench). Open loop ends >= 20 mm off (the PD gains have
+no integral term); the receding horizon, correcting the goal by the deflection it estimates from the
+tracking error, ends within the 5 mm reach tolerance; a bound no open-loop run meets."""
+import numpy as np
+import pytest
+
+from agsim_description import load_model
+from agsim_aico import receding as rc
+
+ROBOT = load_model()
+PUSH = [0.0, 0.0, -20.0]
+
+
+@pytest.fixture(scope="module")
+def runs():
+    return rc.compare(ROBOT, PUSH, columns=("open", "rh"))
+
+
+def test_open_loop_is_pushed_off(runs):
+    assert runs["open"].final_error >= 0.020
+
+
+def test_receding_horizon_ends_within_tolerance(runs):
+    rh = runs["rh"]
+    assert rh.final_error <= 0.005, rh.final_error
+    assert rh.cycles["cycles"] >= 100       # 10 Hz over 12 s
+    assert rh.contacts == 0
+
+
+def test_without_correction_the_offset_stays():
+    """The goal correction is what removes the offset: replanning alone from the measured state does not."""
+    r = rc.compare(ROBOT, PUSH, columns=("rh",), correct=False)["rh"]
+    assert r.final_error >= 0.015, r.final_error
+
+
+def test_missed_deadlines_keep_the_last_plan_and_are_counted():
+    rh = rc.RecedingHorizon(ROBOT, ROBOT.config.goal_position, deadline=0.0)
+    q0 = ROBOT.config.named_states["thesis_start"]
+    c, plan = rh.plan(0.0, q0)
+    assert c.missed and plan is None and rh.report()["missed"] == 1
+    assert rh.prev is None
+
+
+def test_warm_start_is_the_shifted_previous_plan():
+    rh = rc.RecedingHorizon(ROBOT, ROBOT.config.goal_position)
+    q0 = ROBOT.config.named_states["thesis_start"]
+    c, plan = rh.plan(0.0, q0)
+    assert c.steps == 100 and plan.times[-1] == pytest.approx(10.0)
+    init = rh._init(0.5, 95, plan.positions[4])
+    np.testing.assert_allclose(init[1:-5], rh.prev[1][6:-5])      # shifted by 5 steps of 0.1 s
+    np.testing.assert_allclose(init[-1], rh.prev[1][-1])           # held at its end
+    c2, plan2 = rh.plan(0.5, plan.positions[4])
+    assert c2.steps == 95 and plan2.times[-1] == pytest.approx(10.0)   # shrinks to the goal time
+    assert c2.sweeps <= c.sweeps
