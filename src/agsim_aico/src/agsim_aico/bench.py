@@ -67,6 +67,10 @@ def main(argv=None):
           f"final error {uerr:.3f} m, {ures.status}")
     if a.goals > 0:
         population(robot, a.goals, execute=not a.no_execute)
+    # ---- disturbances (agsim_aico.bench_disturbance; wt/dist) ----
+    from agsim_aico import bench_disturbance
+    bench_disturbance.main([])
+    # ---- end disturbances ----
     return 0
 
 

@@ -1,0 +1,86 @@
+"""Disturbance bench (part of ``rosrun agsim_aico bench``): experiment 1 under pushes, three columns.
+
+(a) 20 N down on the tool from t = 3 s to the end; (b) the same as a 1 s gust (t = 3..4 s); (a) again
+with the numpy solver (cycle times); a population of 20 N pushes in seeded random directions. Columns:
+open loop (the plan sent once), constrained AICO's feedback law u = o + O x closed loop, receding
+horizon (agsim_aico.receding). Figure: EE error over time for (a) and (b) -> out/bench/disturbance.png.
+"""
+import argparse
+import os
+
+import numpy as np
+
+from agsim_aico import receding as rc
+
+COLUMNS = ("open", "law", "rh")
+LABELS = {"open": "open loop", "law": "feedback law", "rh": "receding horizon"}
+
+
+def row(name, runs):
+    cells = "  ".join(f"{1e3 * runs[c].final_error:7.1f} / {1e3 * runs[c].max_deviation:6.1f}" for c in COLUMNS)
+    cy = runs["rh"].cycles
+    return (f"  {name:<24} {cells}   rh cycles {cy['cycles']}, missed {cy['missed']}, solve median "
+            f"{1e3 * cy['solve_median']:.1f} ms, p95 {1e3 * cy['solve_p95']:.1f} ms, sweeps {cy['sweeps_median']:.0f}")
+
+
+def plot(cases, goal, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, len(cases), figsize=(6 * len(cases), 4), squeeze=False)
+    for ax, (title, runs) in zip(axes[0], cases):
+        for c in COLUMNS:
+            r = runs[c]
+            ax.plot(r.t, 1e3 * np.linalg.norm(r.ee - goal, axis=1), label=LABELS[c])
+        ax.axvline(rc.PUSH_START, color="k", lw=0.5)
+        ax.axhline(5.0, color="g", lw=0.5, ls="--")
+        ax.set_yscale("log")
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel("|EE - goal| (mm)")
+        ax.set_title(title)
+        ax.legend()
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--population", type=int, default=6, help="random push directions (0: skip)")
+    ap.add_argument("--out", default="out/bench/disturbance.png")
+    a = ap.parse_args(argv)
+    from agsim_description import load_model
+    robot = load_model()
+    goal = np.asarray(robot.config.goal_position)
+    nominal = rc.nominal_plan(robot, goal)
+    print("disturbances: experiment 1 (10 s reach), 20 N on the tool from t = 3 s; final error / max deviation "
+          "from the nominal EE path at the same time (mm; the receding horizon's own replanned timing shows in row 0)")
+    print(f"  {'case':<24} " + "  ".join(f"{LABELS[c]:>16}" for c in COLUMNS))
+    z_runs = rc.compare(robot, [0.0, 0.0, 0.0], nominal=nominal)
+    print(row("(0) no push (baseline)", z_runs), flush=True)
+    a_runs = rc.compare(robot, [0.0, 0.0, -20.0], nominal=nominal)
+    print(row("(a) push to the end", a_runs), flush=True)
+    b_runs = rc.compare(robot, [0.0, 0.0, -20.0], duration=1.0, nominal=nominal)
+    print(row("(b) 1 s gust", b_runs), flush=True)
+    np_runs = rc.compare(robot, [0.0, 0.0, -20.0], nominal=nominal, backend="numpy", columns=("rh",))
+    cy = np_runs["rh"].cycles
+    print(f"  (a) receding horizon, numpy solver: final {1e3 * np_runs['rh'].final_error:.1f} mm, cycles "
+          f"{cy['cycles']}, missed {cy['missed']}, solve median {1e3 * cy['solve_median']:.1f} ms, p95 "
+          f"{1e3 * cy['solve_p95']:.1f} ms (compiled above)")
+    plot([("(a) 20 N down from t = 3 s to the end", a_runs), ("(b) 20 N down, t = 3..4 s", b_runs)], goal, a.out)
+    print(f"  figure: {a.out}")
+    if a.population > 0:
+        rng = np.random.default_rng(15)
+        fin = {c: [] for c in ("open", "rh")}
+        for _ in range(a.population):
+            d = rng.normal(size=3)
+            runs = rc.compare(robot, 20.0 * d / np.linalg.norm(d), nominal=nominal, columns=("open", "rh"))
+            for c in fin:
+                fin[c].append(runs[c].final_error)
+        o, r = 1e3 * np.array(fin["open"]), 1e3 * np.array(fin["rh"])
+        print(f"  population: {a.population} pushes of 20 N, seeded random directions (seed 15), final error mm:")
+        print(f"    open loop (baseline): median {np.median(o):.1f}, max {o.max():.1f}; receding horizon: median "
+              f"{np.median(r):.1f}, max {r.max():.1f}; within 5 mm: open {int(np.sum(o <= 5))}, rh "
+              f"{int(np.sum(r <= 5))} of {a.population}")
+    return 0
