@@ -18,7 +18,11 @@ controller_namespace (arm_gantry_controller), initial_positions (thesis start), 
 synchronous_publish (default: true when real_time_factor is 0, else false; true writes /clock and
 /joint_states from the loop's thread: faster, and no message is dropped, but the simulation then
 waits for a stalled subscriber; in real time the default hands them to queue threads instead).
-The controller namespace is filled from agsim_description's controllers.yaml when it has no gains.
+The controller namespace is filled from agsim_description's controllers.yaml when it has no gains;
+its parameters (constraints, stop_trajectory_duration, allow_partial_joints_goal, ...) and the
+controller's semantics are ros_controllers' (see agsim_sim/README.md); <controller>/query_state is
+control_msgs/QueryTrajectoryState. Goals are checked and built in the callback threads; stamps are
+exact (integer nanoseconds of sim time); state and feedback sample desired at their stamp.
 """
 import math
 import queue
@@ -36,6 +40,7 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import Empty, EmptyResponse
 from control_msgs.msg import (FollowJointTrajectoryAction, FollowJointTrajectoryFeedback,
                               FollowJointTrajectoryResult, JointTrajectoryControllerState)
+from control_msgs.srv import QueryTrajectoryState, QueryTrajectoryStateResponse
 from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg, JointTrajectoryPoint
 
 from agsim_description import config_dir, load_model, urdf_path
@@ -134,6 +139,7 @@ class SimNode:
             rospy.Service("/sim/pause", Empty, self._srv_pause),
             rospy.Service("/sim/unpause", Empty, self._srv_unpause),
             rospy.Service("/sim/step", StepSimulation, self._srv_step),
+            rospy.Service(f"/{self.ns}/query_state", QueryTrajectoryState, self._srv_query_state),
         ]
         self.add_extra_interfaces()
         self.action.start()
@@ -326,6 +332,15 @@ class SimNode:
             raise ValueError(f"position: outside the joint limits for {', '.join(bad)}")
         return q
 
+    def _srv_query_state(self, req):
+        """QueryTrajectoryState: the controller's desired state at req.time (the trajectory is read, not changed)."""
+        try:
+            p, v, a = self.sim.controller.query(req.time.to_nsec() * 1e-9)
+        except ValueError as e:
+            rospy.logerr("agsim sim: %s/query_state: %s", self.ns, e)
+            raise rospy.ServiceException(str(e)) from None
+        return QueryTrajectoryStateResponse(list(self.names), p[0].tolist(), v[0].tolist(), a[0].tolist())
+
     def _srv_pause(self, _req):
         def job():
             self.paused = True
@@ -381,7 +396,7 @@ class SimNode:
         m.header.stamp = rospy.Time.from_sec(time.time())   # wall time: sim time may stand still
         m.state = SimStatus.STEPPING if self.stepping else SimStatus.PAUSED if self.paused else SimStatus.RUNNING
         t = self.sim.t
-        m.sim_time = rospy.Time.from_sec(t)
+        m.sim_time = self._stamp()
         m.steps = int(self.sim.steps)
         dw = time.monotonic() - last_wall
         m.real_time_factor = (t - last_sim) / dw if dw > 0.0 else 0.0

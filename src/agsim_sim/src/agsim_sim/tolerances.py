@@ -94,11 +94,30 @@ class SegmentTolerances:
         t.goal_time = _update(gtt, t.goal_time)
         return t
 
-    def path_violated(self, e, ed, edd=0.0):
-        return violated(np.array([e, ed, np.broadcast_to(edd, np.shape(e))]), self.path)
+    def _limits(self, which):
+        """(position, velocity or None) comparison bounds: inf where not enforced (cached per object)."""
+        cache = self.__dict__.setdefault("_cache", {})
+        if which not in cache:
+            tol = self.path if which == "path" else self.goal
+            pos = np.where(tol[0] > 0.0, tol[0], np.inf)
+            vel = np.where(tol[1] > 0.0, tol[1], np.inf)
+            cache[which] = (pos, None if np.isinf(vel).all() else vel)
+        return cache[which]
 
-    def goal_violated(self, e, ed, edd=0.0):
-        return violated(np.array([e, ed, np.broadcast_to(edd, np.shape(e))]), self.goal)
+    def _check(self, which, e, ed):
+        """(n,) bool violations of position / velocity errors (the controller's acceleration error is 0,
+        as the peer's, so an acceleration tolerance never fails)."""
+        pos, vel = self._limits(which)
+        bad = np.abs(e) > pos
+        if vel is not None:
+            bad |= np.abs(ed) > vel
+        return bad
+
+    def path_violated(self, e, ed):
+        return self._check("path", e, ed)
+
+    def goal_violated(self, e, ed):
+        return self._check("goal", e, ed)
 
     def describe(self, which, i, e, ed):
         """'joint position error x (tolerance y), velocity error z (tolerance w)' for joint i."""
