@@ -4,6 +4,8 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <limits>
+
 #include "agsim_aico/core.hpp"
 
 namespace py = pybind11;
@@ -34,8 +36,33 @@ Term make_term(Term::Kind kind, int dim, const RowMat& target, const Eigen::Vect
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "Compiled AICO sweeps (C++17, Eigen, orocos KDL): see agsim_aico.compiled";
-  py::register_exception<agsim_aico::NotPositiveDefinite>(m, "NotPositiveDefinite", PyExc_ArithmeticError);
+  // a numpy LinAlgError, so that the solver's own handler reports it as a numerical failure
+  py::register_exception<agsim_aico::NotPositiveDefinite>(
+      m, "NotPositiveDefinite", py::module_::import("numpy.linalg").attr("LinAlgError").ptr());
   py::register_exception<agsim_aico::TimeUp>(m, "TimeUp", PyExc_RuntimeError);
+
+  m.def(
+      "spd_inverses",
+      [](Arr M) {
+        if (M.ndim() != 3 || M.shape(1) != M.shape(2)) throw std::invalid_argument("M must be (N, n, n)");
+        const py::ssize_t N = M.shape(0), n = M.shape(1);
+        Arr out({N, n, n});
+        const double* in = M.data();
+        double* o = out.mutable_data();
+        for (py::ssize_t t = 0; t < N; ++t) {
+          Eigen::Map<const RowMat> A(in + t * n * n, n, n);
+          Eigen::Map<RowMat> C(o + t * n * n, n, n);
+          Eigen::LLT<Eigen::MatrixXd> llt{Eigen::MatrixXd(A)};
+          bool ok = llt.info() == Eigen::Success;
+          for (py::ssize_t i = 0; ok && i < n; ++i) ok = llt.matrixLLT()(i, i) > 0.0;
+          if (ok)
+            C = llt.solve(Eigen::MatrixXd::Identity(n, n));
+          else
+            C.setConstant(std::numeric_limits<double>::quiet_NaN());
+        }
+        return out;
+      },
+      "Inverses of the SPD matrices M[t] (N, n, n) by Cholesky; NaN where one is not positive definite");
 
   py::class_<Chain, std::shared_ptr<Chain>>(m, "Chain")
       .def(py::init<>())
@@ -65,7 +92,7 @@ PYBIND11_MODULE(_core, m) {
           py::arg("q"), py::arg("upto") = -1, "point_jacobian by KDL's ChainFkSolverPos_recursive and ChainJntToJacSolver");
 
   py::class_<Sweeper>(m, "Sweeper", py::dynamic_attr())
-      .def(py::init<int, int, int>(), py::arg("n"), py::arg("m"), py::arg("T"))
+      .def(py::init(&Sweeper::create), py::arg("n"), py::arg("m"), py::arg("T"))
       .def("set_constant_model", &Sweeper::set_constant_model)
       .def("set_unicycle", &Sweeper::set_unicycle)
       .def("set_noise", &Sweeper::set_noise)
@@ -137,11 +164,12 @@ PYBIND11_MODULE(_core, m) {
       .def("bwd", &Sweeper::bwd, py::arg("t"), py::arg("sweep_start") = false)
       .def(
           "task",
-          [](Sweeper& s, int i, const Eigen::VectorXd& x, int t) {
-            agsim_aico::Vec ph;
-            agsim_aico::Mat J;
-            s.task_phi(s.term(i), x.data(), t, ph, &J);
-            return py::make_tuple(Eigen::VectorXd(ph), RowMat(J));
+          [](Sweeper& s, int i, const Eigen::VectorXd& x, int /*t*/) {
+            if (x.size() != s.n()) throw std::invalid_argument("x has the wrong size");
+            Eigen::VectorXd phi;
+            RowMat J;
+            s.task(i, x.data(), phi, J);
+            return py::make_tuple(phi, J);
           },
           "phi (p,) and J (p, n) of term i at x (for tests)")
       .def("forward_sweep", &Sweeper::forward_sweep, py::call_guard<py::gil_scoped_release>())
@@ -149,6 +177,7 @@ PYBIND11_MODULE(_core, m) {
       .def(
           "cost",
           [](Sweeper& s, Arr X, bool linear) {
+            if (X.size() != (s.T() + 1) * s.n()) throw std::invalid_argument("X has the wrong size");
             std::vector<double> parts;
             double c = s.cost(X.data(), parts, linear);
             return py::make_tuple(c, parts);
