@@ -25,7 +25,8 @@ set_target_properties(${PROJECT_NAME}_core PROPERTIES OUTPUT_NAME _core
   LIBRARY_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_PYTHON_DESTINATION})
 install(TARGETS ${PROJECT_NAME}_core LIBRARY DESTINATION ${CATKIN_PACKAGE_PYTHON_DESTINATION})
 
-catkin_install_python(PROGRAMS scripts/aico_node scripts/experiments scripts/bench test/test_aico_node
+catkin_install_python(PROGRAMS scripts/aico_node scripts/experiments scripts/bench scripts/receding_node
+  test/test_receding_node test/test_aico_node
   test/test_aico_execute
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
@@ -34,5 +35,7 @@ install(DIRECTORY launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
   add_rostest(test/aico_node.test)
+  # receding horizon under a push (agsim_aico.receding_node)
+  add_rostest(test/receding.test)
   add_rostest(test/aico_execute.test)
 endif()

@@ -14,7 +14,8 @@ All simulation work happens in the main loop's thread; callbacks queue requests 
 Parameters (private): real_time_factor (1.0 = wall clock, 0 = as fast as possible), gravity (true),
 physics_step (0.001 s), gravity_compensation (true), gravity_comp_every (1), clock_rate (1000: at
 most that many /clock messages per wall second, like Gazebo's pub_clock_frequency),
-controller_namespace (arm_gantry_controller), initial_positions (thesis start), paused (false),
+controller_namespace (arm_gantry_controller), water (false) and water_current (agsim_sim.water),
+initial_positions (thesis start), paused (false),
 synchronous_publish (default: true when real_time_factor is 0, else false; true writes /clock and
 /joint_states from the loop's thread: faster, and no message is dropped, but the simulation then
 waits for a stalled subscriber; in real time the default hands them to queue threads instead).
@@ -95,7 +96,7 @@ class SimNode:
         self.sim = Simulator(model=self.model, gravity=gravity, dt=dt,
                              gravity_comp=bool(rospy.get_param("~gravity_compensation", True)),
                              gravity_comp_every=int(rospy.get_param("~gravity_comp_every", 1)),
-                             controller_config=ctrl_cfg)
+                             controller_config=ctrl_cfg, water=_water_params())
         self.names = self.sim.joint_names
         q0 = rospy.get_param("~initial_positions", cfg.named_states.get("thesis_start", np.zeros(9)).tolist())
         try:
@@ -519,6 +520,16 @@ class SimNode:
                     time.sleep(ahead)
                 elif ahead < -0.5:      # fell behind (load): do not try to catch up in a burst
                     self._sync_wall()
+
+
+def _water_params():
+    """~water (false) turns on agsim_sim.water (constants: agsim_description water.yaml); ~water_current
+    (m/s, world 3-vector) overrides its towing current."""
+    from agsim_sim.water import WaterParams
+    kw = {"enabled": bool(rospy.get_param("~water", False))}
+    if rospy.has_param("~water_current"):
+        kw["current"] = tuple(float(v) for v in rospy.get_param("~water_current"))
+    return WaterParams.load(**kw)
 
 
 def _own_clock():
