@@ -170,7 +170,9 @@ def open_loop(sim, prob, res, t_end, disturb=None, record_dt=0.05):
     return _execute(sim, t_end, disturb, record_dt, lambda: None)
 
 
-def _execute(sim, t_end, disturb, record_dt, every, period=None):
+def _execute(sim, t_end, disturb, record_dt, every, period=None, after=None):
+    """Step ``sim`` to ``t_end`` recording the EE every ``record_dt``; ``every()`` each ``period`` s,
+    ``after()`` after each chunk of steps."""
     log = []
     if disturb is not None:
         disturb(sim)
@@ -182,6 +184,8 @@ def _execute(sim, t_end, disturb, record_dt, every, period=None):
             next_cycle += period
         _record(sim, log)
         sim.step(steps)
+        if after is not None:
+            after()
     _record(sim, log)
     return log
 
@@ -198,21 +202,10 @@ def closed_loop(sim, rh, t_end, disturb=None, record_dt=0.01):
         if plan is not None:
             _send(sim, plan.times, plan.positions, plan.velocities, sim.t)
 
-    log = []
-    if disturb is not None:
-        disturb(sim)
-    steps = max(1, int(round(record_dt / sim.dt)))
-    next_cycle = sim.t
-    while sim.t < t_end - 1e-9:
-        if sim.t >= next_cycle - 1e-9:
-            cycle()
-            next_cycle += period
-        _record(sim, log)
-        sim.step(steps)
+    def observe():
         rh.observe(sim.controller.error, sim.t - state["last"])
         state["last"] = sim.t
-    _record(sim, log)
-    return log
+    return _execute(sim, t_end, disturb, record_dt, cycle, period, observe)
 
 
 def feedback_law_loop(sim, prob, res, t_end, disturb=None, record_dt=0.01):
