@@ -1,6 +1,8 @@
 """aico_node: AICO planning for the arm-gantry over ROS services (the node behind ``scripts/aico_node``).
 
-Services: ~plan_reach (agsim_msgs/PlanReach), ~plan_tracking (agsim_msgs/PlanTracking).
+Services: ~plan_reach (agsim_msgs/PlanReach), ~plan_tracking (agsim_msgs/PlanTracking),
+~set_obstacles (agsim_msgs/SetObstacles, the planner node's type: boxes, spheres, cylinders as
+shape_msgs/SolidPrimitive; the arm's links keep agsim_aico.arm.CLEARANCE from them, a hard requirement).
 Reads /joint_states for the start; on request executes the plan through agsim_sim.executor (the
 control_msgs/FollowJointTrajectory servers of ~controller_list, default the simulator's
 /arm_gantry_controller/follow_joint_trajectory) and reports the executed end-effector error (FK of the
@@ -8,10 +10,14 @@ final measured joint state) and the executor's outcome.
 Parameters: ~default_T (100), ~default_h (0.1), ~time_budget (10 s), ~action_wait (5 s: the executor's
 wait for the action servers), ~goal_time (goal_time_tolerance of the executed goal; 0, the default, keeps
 the controller's constraints/goal_time),
-~reach_tolerance (0.02 m: a planned final error above it reports status not_reached).
-Bad requests get success = false, status invalid_request and a message naming the field; a plan
-that ends farther than ~reach_tolerance from the goal reports not_reached, one that exceeds a joint
-velocity limit velocity_limit_violated (and is not executed).
+~reach_tolerance (agsim_aico.requests.REACH_TOLERANCE, 5 mm: a planned final error above it reports
+status not_reached).
+Bad requests get success = false, status invalid_request and a message naming the field. ``success``
+means "reached within ~reach_tolerance and every limit respected" (agsim_aico.requests.judge_plan: the
+solver's hard constraints, the velocity limit and agsim_sim.validate's static checks of the timed plan);
+otherwise status not_reached (with the distance), velocity_limit_violated, limit_violated or
+not_converged (collision), and the plan is not executed. Reaches go through agsim_aico.planner.plan_reach
+(restarts from IK seeds when the cold solve misses; timed by agsim_aico.timing.retime_for_robot).
 """
 import os
 
@@ -26,11 +32,12 @@ import rospy  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint  # noqa: E402
 
-from agsim_aico import AICO, arm  # noqa: E402
+from agsim_aico import AICO, arm, obstacles, planner  # noqa: E402
 from agsim_aico.experiments.definitions import ARM_OPTIONS  # noqa: E402
-from agsim_aico.timing import retime  # noqa: E402
-from agsim_aico.requests import finite_vector, joint_start_error, workspace_distance  # noqa: E402
-from agsim_msgs.srv import PlanReach, PlanReachResponse, PlanTracking, PlanTrackingResponse  # noqa: E402
+from agsim_aico.requests import (REACH_TOLERANCE, finite_vector, joint_start_error, judge_plan,  # noqa: E402
+                                 workspace_distance)
+from agsim_msgs.srv import (PlanReach, PlanReachResponse, PlanTracking, PlanTrackingResponse,  # noqa: E402
+                            SetObstacles, SetObstaclesResponse)
 from agsim_description import load_model  # noqa: E402
 
 
@@ -42,7 +49,8 @@ class AicoNode:
         self.time_budget = float(rospy.get_param("~time_budget", 10.0))
         self.action_wait = float(rospy.get_param("~action_wait", 5.0))
         self.goal_time = float(rospy.get_param("~goal_time", 0.0))
-        self.reach_tol = float(rospy.get_param("~reach_tolerance", 0.02))
+        self.reach_tol = float(rospy.get_param("~reach_tolerance", REACH_TOLERANCE))
+        self.obstacles = []
         self.lock = threading.Lock()
         self.joint_state, self.joint_stamp = None, 0.0
         from agsim_sim.executor import Executor
@@ -50,6 +58,7 @@ class AicoNode:
         rospy.Subscriber("/joint_states", JointState, self.on_joint_state, queue_size=5)
         rospy.Service("~plan_reach", PlanReach, self.plan_reach)
         rospy.Service("~plan_tracking", PlanTracking, self.plan_tracking)
+        rospy.Service("~set_obstacles", SetObstacles, self.set_obstacles)
         rospy.loginfo("aico_node ready (T %d, h %.3f s)", self.T, self.h)
 
     # ---- state ------------------------------------------------------------------------------
@@ -100,17 +109,16 @@ class AicoNode:
         rho_path = 1e-3 if req.rho_path < 0 else req.rho_path
         rho_final = 1e3 if req.rho_final <= 0 else req.rho_final
         budget = self.time_budget if req.time_budget <= 0 else req.time_budget
-        prob = arm.reach_problem(self.robot, goal, T=T, h=h, H=H, rho_path=rho_path, rho_final=rho_final, q0=q0)
-        res = AICO(prob, **ARM_OPTIONS, time_budget=budget).solve()
-        X = res.trajectory
-        resp.final_ee_error = float(np.linalg.norm(self.robot.fk(X[-1]) - goal))
-        self.fill(resp, res, X, h, retimed=True)
-        if resp.final_ee_error > self.reach_tol:
-            resp.message = f"planned end effector ends {resp.final_ee_error:.3f} m from the goal; " + resp.message
-            if resp.success:
-                resp.success, resp.status = False, "not_reached"
+        prob = arm.reach_problem(self.robot, goal, T=T, h=h, H=H, rho_path=rho_path, rho_final=rho_final, q0=q0,
+                                 obstacles=self.obstacles)
+        plan = planner.plan_reach(self.robot, goal, problem=prob, tolerance=self.reach_tol, time_budget=budget,
+                                  obstacles=self.obstacles)
+        resp.final_ee_error = float(plan.final_ee_error)
+        resp.trajectory = self.to_msg(plan.times, plan.positions, plan.velocities, plan.accelerations)
+        resp.cost, resp.sweeps, resp.solve_time = float(plan.result.cost), int(plan.sweeps), float(plan.solve_time)
+        resp.success, resp.status, resp.message = bool(plan.success), plan.status, plan.message
         if req.execute and resp.success:
-            self.execute(resp, X, h, goal, retimed=True)
+            self.execute(resp, resp.trajectory, goal)
         rospy.loginfo("plan_reach: %s, %s", resp.status, resp.message)
         return resp
 
@@ -143,9 +151,14 @@ class AicoNode:
         P = np.array([self.robot.fk(q) for q in X])
         e = np.linalg.norm(P - ref, axis=1)
         resp.max_tracking_error, resp.rms_tracking_error = float(e.max()), float(np.sqrt(np.mean(e ** 2)))
-        self.fill(resp, res, X, h)
+        # tracking keeps the reference's clock t = k h, with forward-difference velocities
+        t = np.arange(len(X)) * h
+        V = np.vstack([np.diff(X, axis=0) / h, np.zeros((1, X.shape[1]))])
+        resp.trajectory = self.to_msg(t, X, V)
+        resp.cost, resp.sweeps, resp.solve_time = float(res.cost), int(res.sweeps), float(res.solve_time)
+        resp.success, resp.status, resp.message, _ = judge_plan(self.robot, res, None, t, X, V, None)
         if req.execute and resp.success:
-            self.execute(resp, X, h, ref[-1])
+            self.execute(resp, resp.trajectory, ref[-1])
         rospy.loginfo("plan_tracking: %s, %s", resp.status, resp.message)
         return resp
 
@@ -155,43 +168,30 @@ class AicoNode:
         rospy.logwarn("refused request: %s", err)
         return resp
 
-    def fill(self, resp, res, X, h, retimed=False):
-        resp.trajectory = self.to_msg(X, h, retimed)
-        resp.cost, resp.sweeps, resp.solve_time = float(res.cost), int(res.sweeps), float(res.solve_time)
-        resp.status = res.status
-        resp.success = bool(np.all(np.isfinite(X)))
-        viol = {k: v for k, v in res.violations.items() if v > 0 and not k.startswith("raw")}
-        resp.message = res.reason + (f"; violations {viol}" if viol else "")
-        if viol.get("velocity_limit", 0.0) > 0:  # never hand out (or execute) a plan faster than the joints
-            resp.success, resp.status = False, "velocity_limit_violated"
-            resp.message = (f"plan exceeds a joint velocity limit by {viol['velocity_limit']:.3f} (m or rad)/s: "
-                            f"increase T or h; " + resp.message)
+    def set_obstacles(self, req):
+        """Replace the arm's obstacles (the planner node's SetObstacles; an empty list clears them)."""
+        try:
+            obs = [obstacles.from_msg(o.shape, o.pose, o.name) for o in req.obstacles]  # checked on creation
+        except (TypeError, ValueError) as e:
+            return SetObstaclesResponse(False, f"obstacles: {e}")
+        self.obstacles = obs
+        return SetObstaclesResponse(True, f"{len(obs)} obstacle(s) set")
 
-    def to_msg(self, X, h, retimed=False):
-        """The plan as a JointTrajectory. ``retimed`` (reaching): start and end at rest within the joint
-        acceleration limits (agsim_aico.timing.retime, positions, velocities and accelerations); else
-        AICO's own clock t = k h (tracking: the reference fixes the timing) with forward-difference
-        velocities."""
+    def to_msg(self, t, X, V, A=None):
+        """The plan as a JointTrajectory (positions, velocities and, if given, accelerations)."""
         msg = JointTrajectory()
         msg.header.stamp = rospy.Time.now()
         msg.joint_names = list(self.robot.joint_names)
-        if retimed:
-            t, V, A = retime(X, h, self.robot.config.max_acceleration(), self.robot.velocity_limit)
-        else:
-            t = np.arange(len(X)) * h
-            V = np.vstack([np.diff(X, axis=0) / h, np.zeros((1, X.shape[1]))])
-            A = None
-        for k, (q, v) in enumerate(zip(X, V)):
-            p = JointTrajectoryPoint(positions=q.tolist(), velocities=v.tolist(),
+        for k, q in enumerate(X):
+            p = JointTrajectoryPoint(positions=list(map(float, q)), velocities=list(map(float, V[k])),
                                      time_from_start=rospy.Duration.from_sec(float(t[k])))
             if A is not None:
-                p.accelerations = A[k].tolist()
+                p.accelerations = list(map(float, A[k]))
             msg.points.append(p)
         return msg
 
-    def execute(self, resp, X, h, target, retimed=False):
+    def execute(self, resp, traj, target):
         """Execute the plan through agsim_sim.executor; the outcome goes into the response."""
-        traj = self.to_msg(X, h, retimed)
         traj.header.stamp = rospy.Time(0)  # start now
         out = self.executor.execute(traj, goal_time_tolerance=self.goal_time)
         names = list(self.robot.joint_names)

@@ -43,11 +43,6 @@ def _plan_file(path):
     return _CACHE[path]
 
 
-def _limits(model, key):
-    lim = model.config.joint_limits
-    return np.array([float(lim[j][key]) for j in model.joint_names])
-
-
 def run(job):
     """Run one job; returns its row (exceptions propagate: the engine records them as failed rows)."""
     t0, c0 = time.perf_counter(), time.process_time()
@@ -66,17 +61,17 @@ def _H(model, H):
 
 
 def plan_aico(model, goal, start, opts):
-    """AICO reach plan (Sec. 5.1.3 a) retimed within the velocity/acceleration limits: (res, t, X, V, A)."""
+    """AICO reach plan (Sec. 5.1.3 a) retimed within the position/velocity/acceleration limits: (res, t, X, V, A)."""
     from agsim_aico import arm
     from agsim_aico.experiments.definitions import ARM_OPTIONS
     from agsim_aico.solver import AICO
-    from agsim_aico.timing import retime
+    from agsim_aico.timing import retime_for_robot
     prob = arm.reach_problem(model, np.asarray(goal, float), T=int(opts["T"]), h=float(opts["h"]),
                              H=_H(model, opts["H"]), rho_path=float(opts["rho_path"]),
                              rho_final=float(opts["rho_final"]), q0=np.asarray(start, float))
     res = AICO(prob, **{**ARM_OPTIONS, "max_sweeps": int(opts.get("max_sweeps", 50))}).solve()
     X = np.asarray(res.trajectory, float)
-    t, V, A = retime(X, float(opts["h"]), _limits(model, "max_acceleration"), _limits(model, "max_velocity"))
+    t, V, A = retime_for_robot(model, X, float(opts["h"]))
     return res, t, X, V, A
 
 
