@@ -25,8 +25,8 @@ step "Python unit tests (pytest)"
 mapfile -t UNIT < <(ls -d src/*/test/unit 2>/dev/null)
 python3 -m pytest -q -p no:cacheprovider --junitxml="$RESULTS/python/pytest.xml" "${UNIT[@]}"
 
-step "catkin_make run_tests (rostest, gtest)"
-catkin_make run_tests -j"${AGSIM_JOBS:-2}" > "$RESULTS/run_tests.log" 2>&1
+step "catkin_make run_tests (rostest, gtest; one at a time: they share displays, ports and 2 cores)"
+catkin_make run_tests -j"${AGSIM_TEST_JOBS:-1}" > "$RESULTS/run_tests.log" 2>&1
 grep -E "^(\[ROSTEST\]|\[ROSUNIT\]|SUMMARY|\s*\* RESULT|\[ *(OK|FAILED|PASSED) *\])" "$RESULTS/run_tests.log" | tail -60 || true
 
 step "results"

@@ -22,6 +22,9 @@ from agsim_bringup import plots, record, ros_io, snapshots
 from agsim_bringup.plan import Plan, aico_library_plan
 from agsim_bringup.report_build import build_report
 
+#: signals received (the first one interrupts the run; see Demo.checkpoint and main's handler)
+_SIGNALS = []
+
 
 def find_executable(pkg, exe):
     """Path of a rosrun-able executable of a package, or None."""
@@ -39,6 +42,7 @@ class Demo:
     def __init__(self, a):
         self.a = a
         self.t0 = time.time()
+        self.interrupted = False      # set once the interrupt of a signal has been raised (see checkpoint)
         self.out = os.path.abspath(a.out)
         self.dirs = {k: os.path.join(self.out, k) for k in ("bags", "images", "plots", "logs", "frames")}
         for d in self.dirs.values():
@@ -67,7 +71,15 @@ class Demo:
 
     # ------------------------------------------------------------------ helpers
     def log(self, msg):
+        self.checkpoint()
         print(f"[demo {time.time() - self.t0:6.1f} s] {msg}", flush=True)
+
+    def checkpoint(self):
+        """Raise the interrupt of a signal that library code swallowed (rospy's transport catches every
+        exception while it connects or reads), so a Ctrl-C always ends the run at the next step."""
+        if _SIGNALS and not self.interrupted:
+            self.interrupted = True
+            raise KeyboardInterrupt(f"signal {_SIGNALS[0]}")
 
     def component(self, name, ok, detail=""):
         self.components[name] = (bool(ok), detail)
@@ -642,22 +654,30 @@ def main(argv=None):
         print(f"[demo] error: {e}", file=sys.stderr)
         return 2
 
-    stopping = []
+    groups = []
 
     def on_signal(signum, _frame):
         # the first signal interrupts; later ones (a double Ctrl-C) must not cut the clean-up short
-        if stopping:
+        if _SIGNALS:
             print(f"[demo] signal {signum}: already stopping, cleaning up", file=sys.stderr, flush=True)
             return
-        stopping.append(signum)
+        _SIGNALS.append(signum)
+        demo_ = groups[0] if groups else None
+        if demo_ is not None and demo_.group.starting:   # mid-spawn: ProcessGroup.start raises once registered
+            demo_.group.deferred_signal = signum
+            return
+        if demo_ is not None:
+            demo_.interrupted = True
         raise KeyboardInterrupt(f"signal {signum}")
 
     for sig in (signal.SIGTERM, signal.SIGINT, signal.SIGHUP):   # also when started with SIGINT ignored (&)
         signal.signal(sig, on_signal)
     demo = Demo(a)
+    groups.append(demo)
     try:
         return demo.run()
     except KeyboardInterrupt as e:
+        demo.interrupted = True
         print(f"[demo] interrupted ({e or 'Ctrl-C'}); stopping every process", file=sys.stderr, flush=True)
         demo.group.close()   # later signals only print (on_signal): the clean-up finishes
         try:

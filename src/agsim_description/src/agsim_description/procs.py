@@ -38,6 +38,11 @@ class ProcessGroup:
     def __init__(self, log_dir=None):
         self.children = []
         self.log_dir = log_dir
+        #: True while start() is spawning a child: a signal handler must not raise then (the child would
+        #: run unregistered and outlive close()); it sets ``deferred_signal`` and start() raises once the
+        #: child is registered
+        self.starting = False
+        self.deferred_signal = None
         atexit.register(self.close)
 
     def start(self, args, name=None, env=None, quiet=True, pass_fds=()):
@@ -48,10 +53,17 @@ class ProcessGroup:
             out = open(os.path.join(self.log_dir, f"{name}.log"), "w")
         elif not quiet:
             out = None
-        proc = subprocess.Popen(args, env=env, stdout=out, stderr=subprocess.STDOUT if out else None,
-                                start_new_session=True, pass_fds=pass_fds)
-        proc.agsim_name = name
-        self.children.append(proc)
+        self.starting = True
+        try:
+            proc = subprocess.Popen(args, env=env, stdout=out, stderr=subprocess.STDOUT if out else None,
+                                    start_new_session=True, pass_fds=pass_fds)
+            proc.agsim_name = name
+            self.children.append(proc)
+        finally:
+            self.starting = False
+        if self.deferred_signal is not None:
+            signum, self.deferred_signal = self.deferred_signal, None
+            raise KeyboardInterrupt(f"signal {signum}")
         return proc
 
     def check(self):
