@@ -36,7 +36,9 @@ def test_local_cluster_sweep_equals_the_serial_run(tmp_path, client):
     serial = engine.run_sweep(small_map(tmp_path / "serial"), serial=True, progress=False, log=lambda s: None,
                               render=False)
     assert res.ok == res.total == 8 and serial.ok == 8
-    assert strip(res.rows) == strip(serial.rows)
+    a, b = strip(res.rows), strip(serial.rows)
+    diff = {i: {k: (a[i][k], b[i].get(k)) for k in a[i] if a[i][k] != b[i].get(k)} for i in a if a[i] != b.get(i)}
+    assert a == b, diff
     assert len({r["worker"] for r in res.rows}) == 2          # both worker processes took jobs
 
 
