@@ -23,7 +23,8 @@ python3 tools/junit.py lint flake8 $? "$RESULTS/lint/flake8.txt" "$RESULTS/lint/
 
 step "Python unit tests (pytest)"
 mapfile -t UNIT < <(ls -d src/*/test/unit 2>/dev/null)
-python3 -m pytest -q -p no:cacheprovider --junitxml="$RESULTS/python/pytest.xml" "${UNIT[@]}"
+# one BLAS thread, as the sweep workers and the benchmarks run (results then agree to the last bit)
+OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 python3 -m pytest -q -p no:cacheprovider --junitxml="$RESULTS/python/pytest.xml" "${UNIT[@]}"
 
 step "catkin_make run_tests (rostest, gtest; one at a time: they share displays, ports and 2 cores)"
 catkin_make run_tests -j"${AGSIM_TEST_JOBS:-1}" > "$RESULTS/run_tests.log" 2>&1

@@ -3,6 +3,7 @@ loses nothing and counts nothing twice; KilledWorker is reported per job; a resu
 written; a client killed halfway resumes to the same table."""
 import csv
 import glob
+import math
 import os
 import signal
 import subprocess
@@ -26,6 +27,16 @@ def part_ids(out_dir):
     return ids
 
 
+def same_value(x, y):
+    """Equal text, or numbers equal to 1e-9 relative (the compiled and numpy AICO paths agree to that)."""
+    if x == y:
+        return True
+    try:
+        return math.isclose(float(x), float(y), rel_tol=1e-9, abs_tol=1e-12)
+    except ValueError:
+        return False
+
+
 def strip(rows):
     return {r["job_id"]: {k: v for k, v in r.items() if k not in VOLATILE} for r in rows}
 
@@ -37,8 +48,11 @@ def test_local_cluster_sweep_equals_the_serial_run(tmp_path, client):
                               render=False)
     assert res.ok == res.total == 8 and serial.ok == 8
     a, b = strip(res.rows), strip(serial.rows)
-    diff = {i: {k: (a[i][k], b[i].get(k)) for k in a[i] if a[i][k] != b[i].get(k)} for i in a if a[i] != b.get(i)}
-    assert a == b, diff
+    assert a.keys() == b.keys()
+    # the same rows to the solver's precision: the serial run shares this test process with whatever ran before
+    # (numerics can differ in the last bits from the workers' fresh processes); text fields exactly
+    diff = {i: {k: (a[i][k], b[i][k]) for k in a[i] if not same_value(a[i][k], b[i][k])} for i in a}
+    assert not any(diff.values()), diff
     assert len({r["worker"] for r in res.rows}) == 2          # both worker processes took jobs
 
 
