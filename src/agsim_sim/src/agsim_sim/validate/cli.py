@@ -14,6 +14,10 @@ PLAN formats:
   file.bag:/topic  the first JointTrajectory (or FollowJointTrajectoryActionGoal) on the topic
 obstacles (world frame, m; repeatable; optional @name):
   box:x,y,z,sx,sy,sz   sphere:x,y,z,r   cylinder:x,y,z,r,length
+disturbance FILE (--disturbance; times in s from the plan's start):
+  wrenches:
+    - {body_name: arm_gantry::xystagelink_t, reference_frame: world, reference_point: {x: 0, y: 0, z: 0},
+       wrench: {force: {x: 0, y: 0, z: -20}, torque: {x: 0, y: 0, z: 0}}, start_time: 3.0, duration: -1}
 exit code: 0 PASS, 1 FAIL, 2 unreadable input or bad arguments
 """
 
@@ -68,6 +72,11 @@ def build_parser():
     ap.add_argument("--settle-time", type=float, default=None, metavar="S",
                     help="s after the last point the robot may take to meet the goal tolerances in the dynamic "
                     "check (default: the controller's constraints/goal_time, as the simulator judges a goal)")
+    ap.add_argument("--disturbance", metavar="FILE", help="YAML of body wrenches (gazebo_msgs/ApplyBodyWrench fields: "
+                    "body_name, reference_frame, reference_point, wrench force/torque, start_time, duration; times "
+                    "in s from the plan's start) applied in the dynamic check")
+    ap.add_argument("--water", action="store_true", help="the tow-tank water model (agsim_description "
+                    "config/water.yaml: level, drag, current) on in the dynamic check")
     ap.add_argument("-q", "--quiet", action="store_true", help="print only the verdict line")
     ap.add_argument("--serve", action="store_true", help="run a ROS node offering the validate_trajectory service")
     return ap
@@ -98,9 +107,18 @@ def main(argv=None):
             start = _floats(a.start, model.n, "--start")
         except argparse.ArgumentTypeError as e:
             ap.error(str(e))
+    specs = ()
+    if a.disturbance:
+        from agsim_sim.validate import disturbance
+        try:
+            specs = disturbance.load(a.disturbance, set(model.urdf.links), model.urdf.name)
+        except disturbance.DisturbanceError as e:
+            print(f"validate: --disturbance {a.disturbance}: {e}", file=sys.stderr)
+            print(f"{INVALID}: {a.disturbance}")
+            return 2
     dynamic = False if a.no_dynamic else ("always" if a.dynamic_always else True)
     opt = Options(dynamic=dynamic, workspace=a.workspace, obstacles=a.obstacle, start=start, max_jump=a.max_jump,
-                  clearance=a.clearance, dt=a.dt, settle_time=a.settle_time)
+                  clearance=a.clearance, dt=a.dt, settle_time=a.settle_time, disturbance=specs, water=a.water)
     rep = validate_file(a.plan, model, opt)
     if a.json:
         text = rep.to_json()
@@ -134,6 +152,9 @@ def main(argv=None):
                 print(f"  simulated: EE tracking error max {tr['ee_max'] * 1000:.1f} mm, RMS "
                       f"{tr['ee_rms'] * 1000:.1f} mm; worst joint "
                       f"{max(tr['joint_max'], key=tr['joint_max'].get)} {max(tr['joint_max'].values()):.4g}")
+                if "disturbance" in rep.dynamic:
+                    print(f"  under disturbance: final EE error {tr['final_ee_error'] * 1000:.1f} mm from the "
+                          f"plan's last point")
     for out in (a.json, a.plot, a.image, a.ee_plot):
         if out and out != "-" and not os.path.isfile(out):
             print(f"validate: could not write {out}", file=sys.stderr)

@@ -13,6 +13,7 @@ import numpy as np
 
 from agsim_sim.tolerances import SegmentTolerances
 from agsim_sim.validate.collision import quiet_stdout
+from agsim_sim.validate import disturbance
 from agsim_sim.validate.report import Violation
 
 
@@ -27,6 +28,16 @@ def _tolerances(model):
     """Path and goal position tolerances (0 = not enforced) per joint, and the goal time."""
     tol = controller_tolerances(model)
     return tol.path[0].copy(), tol.goal[0].copy(), tol.goal_time
+
+
+def _simulator(opt, water, kw):
+    """A fresh simulator at t = 0 (so disturbance times count from the plan's start)."""
+    from agsim_sim.sim import Simulator
+    wp = False
+    if water:
+        from agsim_sim.water import WaterParams
+        wp = WaterParams.load(enabled=True)
+    return Simulator(gravity=opt.gravity, dt=opt.sim_dt, water=wp, **kw)
 
 
 def dynamic_check(rep, model, plan, opt):
@@ -46,12 +57,18 @@ def dynamic_check(rep, model, plan, opt):
     judged_within = goal_time if settle is None else settle
     source = "the controller's constraints/goal_time" if settle is None else "--settle-time"
     kw = {"model": model} if hasattr(model, "config") and hasattr(model, "chain") else {}
+    specs = list(getattr(opt, "disturbance", ()) or ())
+    water = bool(getattr(opt, "water", False))
     t0 = time.monotonic()
     with quiet_stdout():
-        res = execute_trajectory(names, plan.times, plan.positions, plan.velocities, plan.accelerations,
-                                 start=None if opt.start is None else np.asarray(opt.start, dtype=float),
-                                 gravity=opt.gravity, dt=opt.sim_dt, settle_time=0.0, record_every=10,
-                                 goal_time_tolerance=gtt, **kw)
+        sim = _simulator(opt, water, kw)
+        try:
+            disturbance.apply(sim, specs)
+            res = execute_trajectory(names, plan.times, plan.positions, plan.velocities, plan.accelerations,
+                                     start=None if opt.start is None else np.asarray(opt.start, dtype=float),
+                                     settle_time=0.0, record_every=10, goal_time_tolerance=gtt, simulator=sim)
+        finally:
+            sim.close()
     wall = time.monotonic() - t0
     # the simulator's columns are its controller's joint order; map to the model's
     perm = [list(res.joint_names).index(j) for j in names]
@@ -59,7 +76,15 @@ def dynamic_check(rep, model, plan, opt):
     dyn = {"error_code": int(res.error_code), "error_string": res.error_string, "wall_seconds": round(wall, 3),
            "sim_seconds": float(t[-1]) if t.size else 0.0, "records": int(t.size),
            "goal_time": float(judged_within), "goal_time_source": source}
+    if specs:
+        dyn["disturbance"] = [w.to_dict(opt.sim_dt) for w in specs]
+        for line in disturbance.describe(specs):
+            rep.notes.append(f"dynamic check under disturbance: {line}")
+    if water:
+        dyn["water"] = True
+        rep.notes.append("dynamic check with the tow-tank water model on (agsim_description config/water.yaml)")
     rep.dynamic = dyn
+    n_reasons = len(rep.reasons)
     rep.notes.append(f"dynamic check: goal tolerances judged by the simulator's controller within "
                      f"{judged_within:g} s after the last point ({source})")
     if t.size == 0:
@@ -140,3 +165,9 @@ def dynamic_check(rep, model, plan, opt):
     dyn["saturated_joints"] = [v.joint for v in viols]
     rep.set_check("saturation", "fail" if viols else "pass", max_abs_effort=np.abs(tau).max(axis=0))
     rep.fail(viols, "saturation")
+    if specs:
+        # the dynamic verdict names the disturbance it was reached under
+        tag = f"[under --disturbance: {len(specs)} wrench(es)]"
+        rep.reasons[n_reasons:] = [f"{r} {tag}" for r in rep.reasons[n_reasons:]]
+        rep.set_check("disturbance", "applied", wrenches=dyn["disturbance"],
+                      final_ee_error=dyn["tracking"]["final_ee_error"], ee_max=dyn["tracking"]["ee_max"])
