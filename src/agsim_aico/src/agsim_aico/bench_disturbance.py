@@ -1,9 +1,10 @@
 """Disturbance bench (part of ``rosrun agsim_aico bench``): experiment 1 under pushes, three columns.
 
-(a) 20 N down on the tool from t = 3 s to the end; (b) the same as a 1 s gust (t = 3..4 s); (a) again
+(a) 20 N down on the tool from t = 3 s to the end; (b) the same as a 1 s gust (t = 3..4 s); (c) a reach
+below the water line (z 1.2 m) with the water model on and a towing current along x; (a) again
 with the numpy solver (cycle times); a population of 20 N pushes in seeded random directions. Columns:
 open loop (the plan sent once), constrained AICO's feedback law u = o + O x closed loop, receding
-horizon (agsim_aico.receding). Figure: EE error over time for (a) and (b) -> out/bench/disturbance.png.
+horizon (agsim_aico.receding). Figure: EE error over time for (a), (b), (c) -> out/bench/disturbance.png.
 """
 import argparse
 import os
@@ -23,12 +24,27 @@ def row(name, runs):
             f"{1e3 * cy['solve_median']:.1f} ms, p95 {1e3 * cy['solve_p95']:.1f} ms, sweeps {cy['sweeps_median']:.0f}")
 
 
-def plot(cases, goal, path):
+ABBREV = {"acceleration": "acc", "controller": "ctrl", "position": "pos", "velocity": "vel", "torque": "torque",
+          "tracking": "track", "contact": "contact", "saturation": "sat", "collision": "coll", "timing": "timing"}
+
+
+def verdicts(runs):
+    """Second line of a case: contacts and the validator's verdict of each column's commanded reference."""
+    cells = []
+    for c in COLUMNS:
+        v = runs[c].validation
+        failed = ",".join(ABBREV.get(k, k) for k in v.get("failed_checks", ()))
+        cells.append(f"{LABELS[c]}: contacts {runs[c].contacts}, validator {v.get('verdict', '-')}"
+                     + (f" ({failed})" if failed else ""))
+    return "      " + "; ".join(cells)
+
+
+def plot(cases, path):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, axes = plt.subplots(1, len(cases), figsize=(6 * len(cases), 4), squeeze=False)
-    for ax, (title, runs) in zip(axes[0], cases):
+    for ax, (title, runs, goal) in zip(axes[0], cases):
         for c in COLUMNS:
             r = runs[c]
             ax.plot(r.t, 1e3 * np.linalg.norm(r.ee - goal, axis=1), label=LABELS[c])
@@ -59,16 +75,29 @@ def main(argv=None):
     print(f"  {'case':<24} " + "  ".join(f"{LABELS[c]:>16}" for c in COLUMNS))
     z_runs = rc.compare(robot, [0.0, 0.0, 0.0], nominal=nominal)
     print(row("(0) no push (baseline)", z_runs), flush=True)
-    a_runs = rc.compare(robot, [0.0, 0.0, -20.0], nominal=nominal)
-    print(row("(a) push to the end", a_runs), flush=True)
-    b_runs = rc.compare(robot, [0.0, 0.0, -20.0], duration=1.0, nominal=nominal)
-    print(row("(b) 1 s gust", b_runs), flush=True)
+    a_runs = rc.compare(robot, [0.0, 0.0, -20.0], nominal=nominal, validate=True)
+    print(row("(a) push to the end", a_runs))
+    print(verdicts(a_runs), flush=True)
+    b_runs = rc.compare(robot, [0.0, 0.0, -20.0], duration=1.0, nominal=nominal, validate=True)
+    print(row("(b) 1 s gust", b_runs))
+    print(verdicts(b_runs), flush=True)
+    goal_c = np.asarray(rc.TOW_GOAL)
+    c_runs = rc.compare(robot, None, goal=goal_c, nominal=rc.nominal_plan(robot, goal_c), water=rc.towing(),
+                        validate=True)
+    print(row(f"(c) water, {rc.TOW_CURRENT:g} m/s tow", c_runs))
+    print(verdicts(c_runs), flush=True)
+    depth = 1e3 * (rc.towing().level - rc.TOW_GOAL[2])
+    print(f"      (c): goal {list(rc.TOW_GOAL)} m ({depth:.0f} mm below the surface), water model on "
+          f"(agsim_description water.yaml), current {rc.TOW_CURRENT:g} m/s along x, no push; validator: each "
+          f"column's commanded reference (sampled 0.05 s) under the same disturbance; ctrl = the controller's "
+          f"joint goal tolerance, which no pushed arm meets")
     np_runs = rc.compare(robot, [0.0, 0.0, -20.0], nominal=nominal, backend="numpy", columns=("rh",))
     cy = np_runs["rh"].cycles
     print(f"  (a) receding horizon, numpy solver: final {1e3 * np_runs['rh'].final_error:.1f} mm, cycles "
           f"{cy['cycles']}, missed {cy['missed']}, solve median {1e3 * cy['solve_median']:.1f} ms, p95 "
           f"{1e3 * cy['solve_p95']:.1f} ms (compiled above)")
-    plot([("(a) 20 N down from t = 3 s to the end", a_runs), ("(b) 20 N down, t = 3..4 s", b_runs)], goal, a.out)
+    plot([("(a) 20 N down from t = 3 s to the end", a_runs, goal), ("(b) 20 N down, t = 3..4 s", b_runs, goal),
+          (f"(c) water, tow {rc.TOW_CURRENT:g} m/s along x", c_runs, goal_c)], a.out)
     print(f"  figure: {a.out}")
     if a.population > 0:
         rng = np.random.default_rng(15)

@@ -129,6 +129,8 @@ class Run:
     max_deviation: float = float("nan")
     contacts: int = 0
     cycles: dict = field(default_factory=dict)
+    reference: tuple = ()        # (t, q_des, qd_des): what the controller was commanded, as recorded
+    validation: dict = field(default_factory=dict)   # validate_run's verdict of that reference
 
 
 def _send(sim, times, positions, velocities, stamp):
@@ -139,7 +141,8 @@ def _send(sim, times, positions, velocities, stamp):
 
 
 def _record(sim, log):
-    log.append((sim.t, sim.ee_position()))
+    c = sim.controller
+    log.append((sim.t, sim.ee_position(), c.q_des.copy(), c.qd_des.copy()))
 
 
 def _finish(name, sim, log, goal, nominal=None, cycles=None):
@@ -150,7 +153,28 @@ def _finish(name, sim, log, goal, nominal=None, cycles=None):
         nt, nee = nominal
         ref = np.stack([np.interp(t, nt, nee[:, k]) for k in range(3)], axis=1)
         dev = float(np.max(np.linalg.norm(ee - ref, axis=1)))
-    return Run(name, t, ee, float(np.linalg.norm(ee[-1] - goal)), dev, sim.new_contacts, cycles or {})
+    ref = (t, np.array([x[2] for x in log]), np.array([x[3] for x in log]))
+    return Run(name, t, ee, float(np.linalg.norm(ee[-1] - goal)), dev, sim.new_contacts, cycles or {}, ref)
+
+
+def validate_run(robot, run, q0, wrenches=(), water=None, every=0.05):
+    """``rosrun agsim_sim validate``'s verdict (static checks, then the dynamic check under the same
+    disturbance: ``wrenches`` a list of agsim_sim.validate.disturbance.WrenchSpec, ``water`` WaterParams)
+    of the reference the controller was commanded in ``run`` (sampled every ``every`` s, with velocities),
+    from ``q0``: {verdict, static, failed_checks, reason}. Sets ``run.validation``."""
+    from agsim_sim.validate import validate_arrays
+    from agsim_sim.validate.validator import Options
+    t, Q, V = run.reference
+    keep = np.unique(np.concatenate([np.searchsorted(t, np.arange(t[0], t[-1], every) - 1e-9), [len(t) - 1]]))
+    t, Q, V = t[keep] - t[0], Q[keep], V[keep]
+    Q[0], V[0] = q0, 0.0
+    rep = validate_arrays(robot.joint_names, t, Q, V, model=robot,
+                          options=Options(dynamic="always", start=q0, disturbance=list(wrenches),
+                                          water=water if water is not None else False))
+    static = [c for c in rep.failed_checks if c not in ("controller", "tracking", "contact", "saturation")]
+    run.validation = {"verdict": rep.verdict, "static": "FAIL" if static else "PASS",
+                      "failed_checks": rep.failed_checks, "reason": rep.reasons[0] if rep.reasons else ""}
+    return run.validation
 
 
 def nominal_plan(robot, goal, goal_time=10.0, h=0.1, q0=None, **options):
@@ -232,6 +256,16 @@ def feedback_law_loop(sim, prob, res, t_end, disturb=None, record_dt=0.01):
 PUSH_START = 3.0
 
 
+TOW_GOAL = (2.73, -2.11, 1.20)   # case (c): the thesis goal's x, y, 86 mm below the rim (z 1.286 m)
+TOW_CURRENT = 2.0                # m/s along x, case (c)'s towing current
+
+
+def towing(current=TOW_CURRENT):
+    """Case (c)'s water: agsim_description's water.yaml switched on with a current of ``current`` m/s along x."""
+    from agsim_sim.water import WaterParams
+    return WaterParams.load(enabled=True, current=(float(current), 0.0, 0.0))
+
+
 def push(force, start=PUSH_START, duration=-1.0, link="xystagelink_t"):
     """``disturb`` callback: a constant force (N, world) on ``link`` from ``start`` for ``duration`` s
     (< 0: to the end), agsim_sim's body wrench (gazebo_msgs/ApplyBodyWrench semantics)."""
@@ -244,10 +278,19 @@ def push(force, start=PUSH_START, duration=-1.0, link="xystagelink_t"):
     return disturb
 
 
+def push_spec(force, start=PUSH_START, duration=-1.0, link="xystagelink_t"):
+    """``push``'s wrench as the validator's ``--disturbance`` entry (agsim_sim.validate.disturbance)."""
+    from agsim_sim.validate.disturbance import WrenchSpec
+    return WrenchSpec(link, "", (0.0, 0.0, 0.0), tuple(float(f) for f in force), (0.0, 0.0, 0.0), float(start),
+                      float(duration))
+
+
 def compare(robot, force, duration=-1.0, goal=None, goal_time=10.0, settle=2.0, columns=("open", "law", "rh"),
-            backend="auto", nominal=None, **rh_options):
-    """Experiment 1 under a push (``force`` N on the tool from t = 3 s for ``duration``): Run per column
-    (open loop, feedback law, receding horizon), each from the thesis start in a fresh Simulator."""
+            backend="auto", nominal=None, water=None, validate=False, **rh_options):
+    """Experiment 1 under a push (``force`` N on the tool from t = 3 s for ``duration``; None: no push):
+    Run per column (open loop, feedback law, receding horizon), each from the thesis start in a fresh
+    Simulator; ``water``: agsim_sim.water.WaterParams for the simulator (None: water.yaml, off by default);
+    ``validate``: judge each column's commanded reference with the validator (``validate_run``)."""
     from agsim_sim.sim import Simulator
     goal = np.asarray(robot.config.goal_position if goal is None else goal, float)
     q0 = robot.config.named_states["thesis_start"]
@@ -257,10 +300,10 @@ def compare(robot, force, duration=-1.0, goal=None, goal_time=10.0, settle=2.0, 
     nom = (prob.model.h * np.arange(len(X)), np.array([robot.fk(x) for x in X]))
     out = {}
     for name in columns:
-        sim = Simulator(model=robot)
+        sim = Simulator(model=robot, **({} if water is None else {"water": water}))
         try:
             sim.reset(q0)
-            disturb = push(force, duration=duration)
+            disturb = None if force is None else push(force, duration=duration)
             cycles = {}
             if name == "open":
                 log = open_loop(sim, prob, res, t_end, disturb)
@@ -271,6 +314,9 @@ def compare(robot, force, duration=-1.0, goal=None, goal_time=10.0, settle=2.0, 
                 log = closed_loop(sim, rh, t_end, disturb)
                 cycles = rh.report()
             out[name] = _finish(name, sim, log, goal, nom, cycles)
+            if validate:
+                validate_run(robot, out[name], q0, [] if force is None else [push_spec(force, duration=duration)],
+                             water)
         finally:
             sim.close()
     return out

@@ -53,3 +53,19 @@ def test_warm_start_is_the_shifted_previous_plan():
     c2, plan2 = rh.plan(0.5, plan.positions[4])
     assert c2.steps == 95 and plan2.times[-1] == pytest.approx(10.0)   # shrinks to the goal time
     assert c2.sweeps <= c.sweeps
+
+
+def test_towed_reach_below_the_water_line():
+    """Case (c): a reach 86 mm under the surface with the water model on and a 2 m/s current along x.
+    The drag the kinematic plan cannot see leaves open loop >= 20 mm off; the receding horizon, correcting
+    the goal by the deflection it estimates, ends within 5 mm (no deadline here: the misses are tested above)."""
+    goal = np.asarray(rc.TOW_GOAL)
+    runs = rc.compare(ROBOT, None, goal=goal, water=rc.towing(), columns=("open", "rh"), deadline=float("inf"))
+    assert runs["open"].final_error >= 0.020, runs["open"].final_error
+    assert runs["rh"].final_error <= 0.005, runs["rh"].final_error
+    assert runs["open"].contacts == 0 and runs["rh"].contacts == 0
+    # the validator, given the same water, sees the steady offset: the controller's goal tolerance fails
+    v = rc.validate_run(ROBOT, runs["open"], ROBOT.config.named_states["thesis_start"], water=rc.towing())
+    assert "controller" in v["failed_checks"], v
+    t, Q, _ = runs["open"].reference
+    assert Q.shape == (len(t), ROBOT.n)

@@ -128,3 +128,22 @@ def test_cli_reports_what_pushed_and_when(model, plan, tmp_path, capsys):
     # the same plan without the file passes: the push is what fails it
     assert cli_main([str(p)]) == 0
     assert np.isfinite(rep["dynamic"]["tracking"]["ee_max"])
+
+
+def test_water_current_is_applied_and_reported(model, tmp_path, capsys):
+    """--water-current: the water model on with that current; a plan holding the tool 86 mm under the surface is
+    dragged along the current (x) by it, and the JSON says which water it ran in."""
+    q = model.config.named_states["thesis_start"].copy()
+    q[3:6] = [0.437, 0.175, 0.925]   # joint_l, joint_e, joint_u: the tool dips below the rim
+    q[7] = -0.829
+    assert model.fk(q)[2] < 1.286
+    p = tmp_path / "hold.csv"
+    p.write_text(fuzz.csv_text(model.joint_names, np.array([0.0, 2.0]), np.array([q, q])))
+    out = tmp_path / "r.json"
+    cli_main([str(p), "--water-current", "2,0,0", "--json", str(out), "-q"])
+    rep = json.loads(out.read_text())
+    assert rep["dynamic"]["water"]["current"] == [2.0, 0.0, 0.0]
+    dragged = rep["dynamic"]["tracking"]["ee_max"]
+    cli_main([str(p), "--json", str(out), "-q"])
+    still = json.loads(out.read_text())["dynamic"]["tracking"]["ee_max"]
+    assert dragged > still + 1e-3, (dragged, still)

@@ -77,6 +77,8 @@ def build_parser():
                     "in s from the plan's start) applied in the dynamic check")
     ap.add_argument("--water", action="store_true", help="the tow-tank water model (agsim_description "
                     "config/water.yaml: level, drag, current) on in the dynamic check")
+    ap.add_argument("--water-current", type=lambda t: _floats(t, 3, "--water-current"), metavar="VX,VY,VZ",
+                    help="the towing current (m/s, world) of the water model (implies --water)")
     ap.add_argument("-q", "--quiet", action="store_true", help="print only the verdict line")
     ap.add_argument("--serve", action="store_true", help="run a ROS node offering the validate_trajectory service")
     return ap
@@ -116,9 +118,13 @@ def main(argv=None):
             print(f"validate: --disturbance {a.disturbance}: {e}", file=sys.stderr)
             print(f"{INVALID}: {a.disturbance}")
             return 2
+    water = a.water
+    if a.water_current is not None:
+        from agsim_sim.water import WaterParams
+        water = WaterParams.load(enabled=True, current=tuple(a.water_current))
     dynamic = False if a.no_dynamic else ("always" if a.dynamic_always else True)
     opt = Options(dynamic=dynamic, workspace=a.workspace, obstacles=a.obstacle, start=start, max_jump=a.max_jump,
-                  clearance=a.clearance, dt=a.dt, settle_time=a.settle_time, disturbance=specs, water=a.water)
+                  clearance=a.clearance, dt=a.dt, settle_time=a.settle_time, disturbance=specs, water=water)
     rep = validate_file(a.plan, model, opt)
     if a.json:
         text = rep.to_json()

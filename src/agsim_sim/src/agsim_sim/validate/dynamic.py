@@ -34,9 +34,11 @@ def _simulator(opt, water, kw):
     """A fresh simulator at t = 0 (so disturbance times count from the plan's start)."""
     from agsim_sim.sim import Simulator
     wp = False
-    if water:
+    if water is True:
         from agsim_sim.water import WaterParams
         wp = WaterParams.load(enabled=True)
+    elif water:
+        wp = water   # an agsim_sim.water.WaterParams
     return Simulator(gravity=opt.gravity, dt=opt.sim_dt, water=wp, **kw)
 
 
@@ -58,7 +60,7 @@ def dynamic_check(rep, model, plan, opt):
     source = "the controller's constraints/goal_time" if settle is None else "--settle-time"
     kw = {"model": model} if hasattr(model, "config") and hasattr(model, "chain") else {}
     specs = list(getattr(opt, "disturbance", ()) or ())
-    water = bool(getattr(opt, "water", False))
+    water = getattr(opt, "water", False) or False
     t0 = time.monotonic()
     with quiet_stdout():
         sim = _simulator(opt, water, kw)
@@ -81,8 +83,10 @@ def dynamic_check(rep, model, plan, opt):
         for line in disturbance.describe(specs):
             rep.notes.append(f"dynamic check under disturbance: {line}")
     if water:
-        dyn["water"] = True
-        rep.notes.append("dynamic check with the tow-tank water model on (agsim_description config/water.yaml)")
+        cur = list(getattr(water, "current", ())) or "water.yaml's"
+        dyn["water"] = {"current": cur}
+        rep.notes.append(f"dynamic check with the tow-tank water model on (agsim_description config/water.yaml; "
+                         f"current {cur} m/s)")
     rep.dynamic = dyn
     n_reasons = len(rep.reasons)
     rep.notes.append(f"dynamic check: goal tolerances judged by the simulator's controller within "

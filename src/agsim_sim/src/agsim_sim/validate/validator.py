@@ -42,12 +42,13 @@ class Options:
     settle_time: Optional[float] = None  # s after the last point the goal may take; None: the controller's goal_time
     gravity: bool = True
     disturbance: Sequence = ()  # disturbance.WrenchSpec list applied in the dynamic check (``--disturbance``)
-    water: bool = False  # the tow-tank water model (agsim_description water.yaml) on in the dynamic check
+    water: object = False  # water model in the dynamic check: True (water.yaml, switched on) or a WaterParams
     extra: dict = field(default_factory=dict)
 
     def to_dict(self):
         d = dict(self.__dict__)
         d["obstacles"] = [o.to_dict() if hasattr(o, "to_dict") else o for o in self.obstacles]
+        d["water"] = self.water if isinstance(self.water, bool) else dict(self.water.__dict__)
         d["disturbance"] = [w.to_dict(self.sim_dt) if hasattr(w, "to_dict") else w for w in self.disturbance]
         d["start"] = None if self.start is None else [float(x) for x in self.start]
         d["workspace"] = None if self.workspace is None else [float(x) for x in self.workspace]
