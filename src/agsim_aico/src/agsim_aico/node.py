@@ -32,7 +32,7 @@ import rospy  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint  # noqa: E402
 
-from agsim_aico import AICO, arm, obstacles, planner  # noqa: E402
+from agsim_aico import AICO, arm, obstacles, planner, timing  # noqa: E402
 from agsim_aico.experiments.definitions import ARM_OPTIONS  # noqa: E402
 from agsim_aico.requests import (REACH_TOLERANCE, finite_vector, joint_start_error, judge_plan,  # noqa: E402
                                  workspace_distance)
@@ -151,12 +151,12 @@ class AicoNode:
         P = np.array([self.robot.fk(q) for q in X])
         e = np.linalg.norm(P - ref, axis=1)
         resp.max_tracking_error, resp.rms_tracking_error = float(e.max()), float(np.sqrt(np.mean(e ** 2)))
-        # tracking keeps the reference's clock t = k h, with forward-difference velocities
-        t = np.arange(len(X)) * h
-        V = np.vstack([np.diff(X, axis=0) / h, np.zeros((1, X.shape[1]))])
-        resp.trajectory = self.to_msg(t, X, V)
+        # the reference's clock t = k h where the limits allow, ramped from and to rest (timing.time_tracking)
+        t, V, A = timing.time_tracking(self.robot, X, h)
+        resp.trajectory = self.to_msg(t, X, V, A)
         resp.cost, resp.sweeps, resp.solve_time = float(res.cost), int(res.sweeps), float(res.solve_time)
-        resp.success, resp.status, resp.message, _ = judge_plan(self.robot, res, None, t, X, V, None)
+        resp.success, resp.status, resp.message, _ = judge_plan(self.robot, res, None, t, X, V, A)
+        resp.message += f"; runs {float(np.median(timing.reference_lag(t, h))):.2f} s behind the reference's clock"
         if req.execute and resp.success:
             self.execute(resp, resp.trajectory, ref[-1])
         rospy.loginfo("plan_tracking: %s, %s", resp.status, resp.message)

@@ -113,7 +113,18 @@ def _ratio(t, X, V, A, a_lim, v_lim, split=False):
     return max(np.sqrt(ra), rv) if split else max(ra, rv)
 
 
-def _retime(X, h, acceleration_limit, velocity_limit, margin):
+def _cruise(X, h, velocity_limit, margin):
+    """Cruise speed (steps/s): 1/h, lowered where |dq/ds| / h would exceed margin * v_max."""
+    peak = np.abs(_ds(X)[0]).max(axis=0)
+    speed = 1.0 / h
+    if velocity_limit is not None:
+        vmax = margin * np.asarray(velocity_limit, float)
+        with np.errstate(divide="ignore"):
+            speed = min(speed, float(np.min(np.where(peak > 0, vmax / np.maximum(peak, 1e-300), np.inf))))
+    return speed
+
+
+def _retime(X, h, acceleration_limit, velocity_limit, margin, alpha=None):
     X = np.asarray(X, float)
     T = len(X) - 1
     if T < 1:
@@ -121,13 +132,10 @@ def _retime(X, h, acceleration_limit, velocity_limit, margin):
     a_max = margin * np.asarray(acceleration_limit, float)
     dq, ddq = _ds(X)
     peak = np.abs(dq).max(axis=0)
-    speed = 1.0 / h
-    if velocity_limit is not None:
-        vmax = margin * np.asarray(velocity_limit, float)
+    speed = _cruise(X, h, velocity_limit, margin)
+    if alpha is None:
         with np.errstate(divide="ignore"):
-            speed = min(speed, float(np.min(np.where(peak > 0, vmax / np.maximum(peak, 1e-300), np.inf))))
-    with np.errstate(divide="ignore"):
-        alpha = float(np.min(np.where(peak > 0, a_max / np.maximum(peak, 1e-300), np.inf)))
+            alpha = float(np.min(np.where(peak > 0, a_max / np.maximum(peak, 1e-300), np.inf)))
     if not np.isfinite(alpha):          # nothing moves
         return np.arange(T + 1) * h, np.zeros_like(X), np.zeros_like(X)
     # trapezoidal (or triangular) profile of s over [0, T]
@@ -163,3 +171,65 @@ def _retime(X, h, acceleration_limit, velocity_limit, margin):
 def retime_for_robot(robot, X, h):
     """``retime`` with the robot's acceleration, velocity and position limits (what aico_node sends)."""
     return retime(X, h, robot.config.max_acceleration(), robot.velocity_limit, lower=robot.lower, upper=robot.upper)
+
+
+def time_tracking(robot, X, h, margin=0.9, iterations=8):
+    """Timing of an AICO tracking plan X (T+1, n), planned on the reference's clock t = k h, for the
+    controller: (t, V, A) within the robot's position (on the splines), velocity and acceleration
+    limits, so the validator's static checks pass (the torques follow from bounded accelerations).
+
+    A reference that is already moving at t = 0 (or at T) cannot be followed from (to) rest: the forward
+    -difference timing t = k h asks for a velocity step, hence unbounded accelerations and the effort
+    peak of the stop. This keeps the reference's clock (one step per h) wherever the limits allow and
+    ramps the path speed s' up and down at both ends (``retime``'s trapezoid), at the rate alpha that
+    leaves |dq/ds| alpha + |d2q/ds2| s'^2 <= margin a_max at every waypoint of the ramps (the path's
+    own curvature on the cruise is not free acceleration): the timed plan then runs at the reference's
+    rate, behind it by a constant ``reference_lag`` (half the ramp time). The exact spline peaks are
+    checked; where the cruise alone leaves no room, ``retime_for_robot`` slows the whole clock."""
+    X = np.asarray(X, float)
+    a_lim = np.asarray(robot.config.max_acceleration(), float)
+    v_lim = np.asarray(robot.velocity_limit, float)
+    lo, hi = np.asarray(robot.lower, float), np.asarray(robot.upper, float)
+    if np.any(X < lo) or np.any(X > hi):
+        raise ValueError("time_tracking: waypoints outside the position limits")
+    alpha = _tracking_ramp(X, h, a_lim, v_lim, margin)
+    for _ in range(iterations if alpha is not None else 0):
+        t, V, A = _retime(X, h, a_lim, v_lim, margin, alpha)
+        V, A, _ = hold_within(t, X, V, A, lo, hi)
+        ratio = _ratio(t, X, V, A, a_lim, v_lim)
+        if ratio <= 1.0:
+            return t, V, A
+        alpha /= ratio * 1.01
+    return retime_for_robot(robot, X, h)   # the limits bind in the cruise too: slow the clock
+
+
+def _tracking_ramp(X, h, a_lim, v_lim, margin, iterations=20):
+    """Ramp rate alpha (steps/s^2) whose path acceleration dq/ds alpha, added to the cruise's own
+    d2q/ds2 sd^2 (sd <= the cruise speed), stays within margin * a_max at every waypoint of the ramps;
+    None when the cruise alone leaves no room (or nothing moves)."""
+    T = len(X) - 1
+    if T < 2:
+        return None
+    dq, ddq = (np.abs(d) for d in _ds(X))
+    speed = _cruise(X, h, v_lim, margin)
+    room = margin * a_lim - ddq * speed ** 2          # (T+1, n): acceleration left for the ramp
+    with np.errstate(divide="ignore", invalid="ignore"):
+        per = np.where(dq > 1e-12, room / dq, np.inf)   # alpha each waypoint and joint allows
+    s = np.arange(T + 1)
+    ends = (s <= 1) | (s >= T - 1)
+    alpha = float(np.min(per[ends]))
+    for _ in range(iterations):           # a slower ramp is longer: it meets more of the cruise's curvature
+        if not np.isfinite(alpha) or alpha <= 0.0:
+            return None
+        s_r = min(0.5 * speed ** 2 / alpha, 0.5 * T) + 1.0     # the ramps' extent in steps (one spare)
+        new = float(np.min(per[(s <= s_r) | (s >= T - s_r)]))
+        if new >= alpha * (1 - 1e-9):
+            return alpha
+        alpha = new
+    return alpha if np.isfinite(alpha) and alpha > 0.0 else None
+
+
+def reference_lag(t, h):
+    """Per waypoint k: how far the timed plan ``t`` runs behind the reference's clock k h (s)."""
+    t = np.asarray(t, float)
+    return t - h * np.arange(len(t))

@@ -7,7 +7,7 @@ import time
 
 import numpy as np
 
-from agsim_aico import feedback_law, rollout
+from agsim_aico import feedback_law, rollout, timing
 from agsim_aico.experiments import definitions as d
 from agsim_aico.experiments import plots
 
@@ -84,8 +84,20 @@ class Runner:
                          [("reference", ref, "r--"), ("AICO", P, "b-")])
         plots.axes_compare(self.png(figs[1]), f"{title}: reference vs tracked", t, ref, P)
         err = np.linalg.norm(P - ref, axis=1)
+        # the plan as sent (timing.time_tracking) against the validator's static checks; forward differences
+        # on the reference's clock (what aico_node sent before) as the baseline
+        from agsim_sim.validate import validate_arrays
+        X, h = res.trajectory, prob.model.h
+        tt, V, A = timing.time_tracking(self.robot, X, h)
+        timed = validate_arrays(self.robot.joint_names, tt, X, V, A, model=self.robot, dynamic=False)
+        V0 = np.vstack([np.diff(X, axis=0) / h, np.zeros((1, X.shape[1]))])
+        fd = validate_arrays(self.robot.joint_names, t, X, V0, model=self.robot, dynamic=False)
         self.rows.append(_row(f"{shape} tracking", prob, res, err[-1], max_tracking_error_m=round(float(err.max()), 5),
-                              rms_tracking_error_m=round(float(np.sqrt(np.mean(err ** 2))), 5)))
+                              rms_tracking_error_m=round(float(np.sqrt(np.mean(err ** 2))), 5),
+                              validator_timed=timed.verdict, timed_duration_s=round(float(tt[-1]), 3),
+                              clock_lag_s=round(float(np.median(timing.reference_lag(tt, h))), 3),
+                              validator_forward_differences=fd.verdict + (f" ({fd.reasons[0].split(' (')[0]})"
+                                                                          if fd.reasons else "")))
 
     def arm4(self):
         self._track("sinusoid", ["fig27_arm4_sinusoid_ee_path", "fig28_arm4_sinusoid_ref_vs_tracked"], "Figs. 27-28")
