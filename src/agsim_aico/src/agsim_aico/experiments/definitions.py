@@ -131,10 +131,26 @@ def exp10(mu, gamma):
     return uni_reach((0.0, 0.0), 110, mu=mu, gamma=gamma)
 
 
+def exp10_loop(mu, gamma, every=10):
+    """Experiment 10 planned WITHOUT (mu, gamma), run on the disturbed unicycle: open loop, feedback law,
+    receding horizon (agsim_aico.unicycle_loop); returns (runs, nominal problem, nominal result)."""
+    from agsim_aico import unicycle_loop
+    return unicycle_loop.compare_reach((0.0, 0.0), 110, mu, gamma, UNI_START, EPS, every=every, options=UNI_OPTIONS)
+
+
+def exp11_loop(reference, mu=2.0, gamma=0.0, every=10):
+    """Experiment 11 (``reference`` as exp11 resamples it) planned WITHOUT (mu, gamma), three columns."""
+    from agsim_aico import unicycle_loop
+    return unicycle_loop.compare_tracking(reference, mu, gamma, EXP11_START, FIG42_FIELD, EPS, every=every,
+                                          options=UNI_OPTIONS)
+
+
+EXP11_START = np.array([-100.0, 20.0, 0.0, 100.2])
+
+
 def exp11(reference_traj, mu=2.0, gamma=0.0, T=87):
     """Tracking the Fig. 42 path (resampled to T + 1 points) under (mu, gamma), omega in [-10, 10]."""
     ref = unicycle.resample_path(reference_traj[:, :2], T + 1)
-    start = np.array([-100.0, 20.0, 0.0, 100.2])
-    prob = unicycle.tracking_problem(start, ref, omega_bounds=(-10.0, 10.0), mu=mu, gamma=gamma,
+    prob = unicycle.tracking_problem(EXP11_START, ref, omega_bounds=(-10.0, 10.0), mu=mu, gamma=gamma,
                                      obstacles=FIG42_FIELD, eps=EPS)
     return prob, timed(AICO(prob, **UNI_OPTIONS)), ref

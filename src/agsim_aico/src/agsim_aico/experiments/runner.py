@@ -166,6 +166,34 @@ class Runner:
                      [("no disturbance", free.trajectory, "r--"), ("with disturbance", res.trajectory, "b-")],
                      points=[("start", prob.x0[:2], "go"), ("goal", prob.goal, "r*")])
             self._uni_row(f"uni10 disturbance mu={mu} gamma={gamma}", prob, res)
+            self._loop_row(10, f"mu={mu} gamma={gamma}", *d.exp10_loop(mu, gamma), res.trajectory, fig + "_loop",
+                           points=[("start", prob.x0[:2], "go"), ("goal", prob.goal, "r*")])
+
+    def _loop_row(self, exp, label, runs, prob, res, known, fig, obstacles=None, points=(), ref=None):
+        """Experiments 10-11 closed loop: the plan made without the disturbance on the disturbed unicycle,
+        open loop / feedback law / receding horizon (agsim_aico.unicycle_loop), beside the thesis' plan that
+        knows it."""
+        tracking = ref is not None
+        curves = ([("reference", ref, "k:")] if tracking else []) + [
+            ("plan that knows the disturbance", known, "r--"), ("open loop", runs["open"].X, "g-"),
+            ("feedback law", runs["law"].X, "m-"), ("receding horizon", runs["rh"].X, "b-")]
+        plots.xy(self.png(fig), f"experiment {exp} under {label}, planned without it: three columns", curves,
+                 obstacles, d.EPS if obstacles is not None else None, points)
+        kn = (np.linalg.norm(known[:, :2] - ref, axis=1).max() if tracking
+              else np.linalg.norm(known[-1, :2] - prob.goal))
+        what = "max_tracking_error_m" if tracking else "final_error_m"
+        rh = runs["rh"]
+        row = {"experiment": f"uni{exp} closed loop {label}", "status": res.status, "reason": res.reason,
+               "sweeps": res.sweeps, "solve_time_s": round(res.solve_time, 4),
+               "final_error_m": round(runs["rh"].final_error, 5), "cost": round(float(res.cost), 5), "violations": {},
+               "metric": what, "open_loop": round(runs["open"].error, 4), "feedback_law": round(runs["law"].error, 4),
+               "receding_horizon": round(rh.error, 4), "plan_knowing_disturbance": round(float(kn), 4),
+               "rh_cycles": rh.cycles["cycles"], "rh_solve_median_ms": round(1e3 * rh.cycles["solve_median"], 2),
+               "rh_solve_max_ms": round(1e3 * rh.cycles["solve_max"], 2),
+               "rh_estimate_mu_gamma": [round(v, 3) for v in rh.estimate]}
+        if obstacles is not None:
+            row["min_clearance_m"] = {k: round(r.min_clearance, 3) for k, r in runs.items()}
+        self.rows.append(row)
 
     def uni11(self):
         _, ref_res = self.cached("fig42", d.fig42)
@@ -188,6 +216,8 @@ class Runner:
         errd = np.linalg.norm(Xd[:, :2] - ref, axis=1)
         self._uni_row("uni11 tracking under disturbance", prob, res, max_tracking_error_m=round(float(err.max()), 4),
                       max_error_not_accounted_m=round(float(errd.max()), 4))
+        self._loop_row(11, "mu=2.0 gamma=0.0", *d.exp11_loop(ref), res.trajectory, "fig46_uni11_loop",
+                       obstacles=obs, ref=ref)
 
     def _claim(self, exp, fig, claim, measured, verdict):
         self.claims.append({"experiment": exp, "figure": fig, "claim": claim, "measured": measured, "verdict": verdict})
@@ -237,11 +267,31 @@ class Runner:
             self._claim(10, "Figs. 44-45", "the disturbance shifts the path, which re-aims and reaches the goal at T",
                         f"final error <= {err:.3f} m under (0, -5) and (2.5, 2.5) m/s",
                         "met" if err <= step else "not met")
+        self._loop_claims(rows, step)
         tr = rows.get("uni11 tracking under disturbance")
         if tr:
             a, b = tr["max_tracking_error_m"], tr["max_error_not_accounted_m"]
             self._claim(11, "Fig. 46", "tracking that accounts for the disturbance stays close to the reference",
                         f"max error {a:.3f} m vs {b:.3f} m not accounted", "met" if a < b else "not met")
+
+    def _loop_claims(self, rows, step):
+        for k, r in rows.items():
+            if " closed loop " not in k:
+                continue
+            exp = int(k[3:5])
+            nums = (f"{r['metric'].replace('_m', '')}: open loop {r['open_loop']:.3f} m, feedback law "
+                    f"{r['feedback_law']:.3f} m, receding horizon {r['receding_horizon']:.3f} m (plan that knows "
+                    f"it: {r['plan_knowing_disturbance']:.3f} m; estimate mu, gamma {r['rh_estimate_mu_gamma']})")
+            if exp == 10:
+                ok = r["receding_horizon"] <= step
+                self._claim(10, "beyond the thesis", f"planned WITHOUT the disturbance ({k[len('uni10 closed loop '):]}"
+                            "), the receding horizon (model corrected by the estimated flow) still reaches the goal",
+                            nums, ("met" if ok else "not met") + f": within one step's travel ({step:g} m)")
+            else:
+                best = min(r["feedback_law"], r["receding_horizon"])
+                self._claim(11, "beyond the thesis", "planned WITHOUT the disturbance, closing the loop (feedback law "
+                            "or receding horizon) tracks closer than open loop", nums,
+                            "met" if best < r["open_loop"] else "not met")
 
     def write_table(self):
         with open(os.path.join(self.out, "results.json"), "w") as f:
