@@ -64,6 +64,11 @@ class RecedingHorizon:
         self.prev = None            # (t0, X) of the last accepted plan
         self.cycles: List[Cycle] = []
 
+    def seed(self, t0, X):
+        """Warm start the first cycle from a plan ``X`` (rows every h from ``t0``), e.g. the open-loop plan
+        made before the goal starts: a cold first solve is the cycle most likely to miss its deadline."""
+        self.prev = (float(t0), np.asarray(X, float))
+
     # ------------------------------------------------------------------ disturbance estimate
     def observe(self, error, dt):
         """Low-pass the controller's joint error q_des - q over ``dt`` s (the disturbance estimate)."""
@@ -286,11 +291,12 @@ def push_spec(force, start=PUSH_START, duration=-1.0, link="xystagelink_t"):
 
 
 def compare(robot, force, duration=-1.0, goal=None, goal_time=10.0, settle=2.0, columns=("open", "law", "rh"),
-            backend="auto", nominal=None, water=None, validate=False, **rh_options):
+            backend="auto", nominal=None, water=None, validate=False, seed=True, **rh_options):
     """Experiment 1 under a push (``force`` N on the tool from t = 3 s for ``duration``; None: no push):
     Run per column (open loop, feedback law, receding horizon), each from the thesis start in a fresh
     Simulator; ``water``: agsim_sim.water.WaterParams for the simulator (None: water.yaml, off by default);
-    ``validate``: judge each column's commanded reference with the validator (``validate_run``)."""
+    ``validate``: judge each column's commanded reference with the validator (``validate_run``);
+    ``seed``: the receding horizon's first cycle warm starts from the open-loop plan (``RecedingHorizon.seed``)."""
     from agsim_sim.sim import Simulator
     goal = np.asarray(robot.config.goal_position if goal is None else goal, float)
     q0 = robot.config.named_states["thesis_start"]
@@ -311,6 +317,8 @@ def compare(robot, force, duration=-1.0, goal=None, goal_time=10.0, settle=2.0, 
                 log = feedback_law_loop(sim, prob, res, t_end, disturb)
             else:
                 rh = RecedingHorizon(robot, goal, goal_time, h=prob.model.h, backend=backend, **rh_options)
+                if seed:
+                    rh.seed(sim.t, X)
                 log = closed_loop(sim, rh, t_end, disturb)
                 cycles = rh.report()
             out[name] = _finish(name, sim, log, goal, nom, cycles)
