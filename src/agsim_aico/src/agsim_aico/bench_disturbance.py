@@ -48,7 +48,8 @@ def plot(cases, path):
         for c in COLUMNS:
             r = runs[c]
             ax.plot(r.t, 1e3 * np.linalg.norm(r.ee - goal, axis=1), label=LABELS[c])
-        ax.axvline(rc.PUSH_START, color="k", lw=0.5)
+        if not title.startswith("(c)"):   # (c) has no push: the water acts throughout
+            ax.axvline(rc.PUSH_START, color="k", lw=0.5)
         ax.axhline(5.0, color="g", lw=0.5, ls="--")
         ax.set_yscale("log")
         ax.set_xlabel("t (s)")
