@@ -242,7 +242,10 @@ class Demo:
         if self.aico_srv:
             try:
                 p = aico_client.plan(self.aico_srv, exp, self.names, X.START)
-                if not p.cost_history:   # the service returns no cost history: the same problem in-process
+                if exp.obstacles and not p.extras.get("node_success"):   # never execute a plan judged unsafe
+                    raise RuntimeError(f"AICO node: {p.status}")
+                # the service returns no cost history: the same problem in-process (not with obstacles: not the same)
+                if not p.cost_history and not exp.obstacles:
                     try:
                         lib = aico_library_plan(exp, self.robot)
                         p.cost_history = lib.cost_history
@@ -254,6 +257,8 @@ class Demo:
                 note = f"AICO node cannot take this problem ({e})"
             except RuntimeError as e:
                 note = f"AICO node failed ({e})"
+            if exp.obstacles:   # the in-process fallback does not see the node's world
+                raise RuntimeError(note)
             self.log(f"  {note}; using the agsim_aico library in-process")
         p = aico_library_plan(exp, self.robot)
         if note:
@@ -367,6 +372,8 @@ class Demo:
                "plan_ee": np.array([self.fk(x) for x in plan.q]), "exec": execution, "exec_error": exec_error}
         run["metrics"] = record.run_metrics(exp, plan, execution, self.fk, self.robot.velocity_limit)
         m = run["metrics"]
+        if exp.obstacles:
+            self.add_clearance(exp, run)
         key = "final_error_m" if exp.kind == "reach" else "path_error_mean_m"
         what = "final EE error" if exp.kind == "reach" else "mean distance to the reference"
         ex = m.get("executed", {})
@@ -376,11 +383,50 @@ class Demo:
             self.aico_cache[exp.aico_key()] = run
         return run
 
+    def add_clearance(self, exp, run):
+        """Minimum distance of the arm's links (agsim_aico.obstacles' covering spheres: a lower bound) to the
+        experiment's obstacles over the planned and the executed trajectory."""
+        from agsim_aico.obstacles import ArmCollision
+        col = ArmCollision(self.robot, exp.obstacles, eps=0.0)
+        m = run["metrics"]
+        m["planned"]["clearance_m"] = float(np.min(col.distances(run["plan"].q)))
+        ex = run["exec"]
+        if ex is not None and len(ex.t) and "executed" in m:
+            m["executed"]["clearance_m"] = float(np.min(col.distances(ex.q)))
+
+    def set_world(self, obstacles):
+        """The same obstacles to every SetObstacles service (planner node and AICO node: one world)."""
+        names = ros_io.set_obstacles(obstacles)
+        self.log(f"  world: {len(obstacles)} obstacle(s) -> {', '.join(names) or 'no SetObstacles service'}")
+        return names
+
     def run_experiment(self, exp):
         res = {"number": exp.number, "key": exp.key, "title": exp.title, "figures": exp.figures, "claim": exp.claim,
                "runs": {}, "errors": [], "images": [], "plots": [], "shared": {}}
         self.experiments[exp.number] = res
         self.log(f"experiment {exp.number}: {exp.title}")
+        if exp.obstacles:
+            res["obstacles"] = [{"name": o.name, "kind": o.kind, "dimensions": list(o.dimensions),
+                                 "position": list(o.position)} for o in exp.obstacles]
+            try:
+                res["world"] = self.set_world(exp.obstacles)
+                if not res["world"]:
+                    raise RuntimeError("no agsim_msgs/SetObstacles service (planner / AICO node missing)")
+            except Exception as e:   # noqa: BLE001 - reported; the planners then fail on their own
+                res["errors"].append(f"obstacles: {type(e).__name__}: {e}")
+                self.log(f"  obstacles FAILED: {e}")
+                return
+        try:
+            self.plan_and_execute(exp, res)
+        finally:
+            if exp.obstacles:
+                try:
+                    self.set_world([])
+                except Exception as e:   # noqa: BLE001
+                    res["errors"].append(f"clearing the obstacles: {e}")
+        self.figures_for(exp, res)
+
+    def plan_and_execute(self, exp, res):
         for planner in exp.planners:
             try:
                 run = self.get_run(exp, planner)
@@ -399,6 +445,8 @@ class Demo:
             elif run["exec"] is not None and not run["exec"].success:
                 res["errors"].append(f"{planner.upper()} execution: the controller reported "
                                      f"{run['exec'].error_code}: {run['exec'].error_string}")
+
+    def figures_for(self, exp, res):
         try:
             res["plots"] = self.plots_for(exp)
         except Exception as e:   # noqa: BLE001
@@ -450,11 +498,11 @@ class Demo:
         if ex is not None and len(ex.t):
             paths["executed"] = ("executed", ex.ee)
             keys.append("executed")
-        keys += ["reference", "ee"]
+        keys += ["reference", "ee"] + (["obstacle"] if exp.obstacles else [])
         frames = []
         for i in idx:
             ee = self.fk(src_q[i])
-            ms = snapshots.path_markers(paths, exp.reference, exp.goal, ee)
+            ms = snapshots.path_markers(paths, exp.reference, exp.goal, ee, obstacles=exp.obstacles)
             frames.append((f"t = {src_t[i]:.1f} s", src_q[i], ms))
         self.log(f"  RViz: {len(frames)} snapshots of the {main['planner'].upper()} run")
         if not getattr(self, "rviz_warm", True):   # a fresh RViz draws half-loaded frames at first
@@ -516,6 +564,17 @@ class Demo:
                                          [("AICO", run, plots.STYLE["aico"]), ("RRT", rrt, plots.STYLE["rrt"])],
                                          list(range(9)), "Joint trajectories, AICO vs RRT (target reaching)"),
                             "Joint trajectories, AICO vs RRT"))
+        if n == "3b" and (run or rrt):
+            raw = self.runs.get((n, "rrt_raw"))
+            rs = ([("AICO", run, "aico")] if run else []) + ([("RRT", rrt, "rrt")] if rrt else []) + \
+                ([("RRT not simplified", raw, "rrt_raw")] if raw else [])
+            out.append((plots.ee_top_view(f"{P}/exp3b_ee_around_the_probe.png", rs, exp.obstacles, goal=exp.goal,
+                                          title="Experiment 3b: EE paths around the wave probe, from above"),
+                        "Experiment 3b: end-effector paths around the wave probe (from above; the circle is the "
+                        "probe, dashed its 5 cm safety margin)"))
+            out.append((plots.ee_trajectory(f"{P}/exp3b_ee_aico_vs_rrt.png", rs, goal=exp.goal,
+                                            title="Experiment 3b: EE trajectories, AICO vs RRT, with a wave probe"),
+                        "Experiment 3b: end-effector trajectories, AICO vs RRT"))
         if n in (4, 5) and run:
             f1, f2 = ("27", "28") if n == 4 else ("30", "31")
             shape = "sinusoidal" if n == 4 else "elliptical"

@@ -20,7 +20,7 @@ TRACK_T, TRACK_H = 100, 0.1
 
 @dataclass
 class ArmExperiment:
-    number: int
+    number: object                  # 1..6, or "3b" (a variant)
     key: str
     title: str
     kind: str                       # "reach" or "track"
@@ -39,6 +39,7 @@ class ArmExperiment:
     rho_track: float = 1e4
     compare_with: Optional[int] = None   # experiment whose AICO run this one compares against
     extras: dict = field(default_factory=dict)
+    obstacles: list = field(default_factory=list)   # agsim_aico.obstacles.Obstacle: sent to every planner
 
     @property
     def duration(self):
@@ -60,7 +61,8 @@ class ArmExperiment:
     def aico_key(self):
         """Identical AICO problems share one plan (experiment 3 reuses 1's, 6 reuses 5's)."""
         return (self.kind, self.T, self.h, self.H, None if self.goal is None else tuple(np.round(self.goal, 6)),
-                None if self.reference is None else round(float(np.sum(self.reference)), 6))
+                None if self.reference is None else round(float(np.sum(self.reference)), 6),
+                tuple((o.type, o.dimensions, o.position, o.orientation) for o in self.obstacles))
 
 
 def references():
@@ -75,6 +77,20 @@ def _describe(ref, shape):
     lo, hi = ref.min(axis=0), ref.max(axis=0)
     span = ", ".join(f"{a} {lo[k]:.3f}..{hi[k]:.3f} m" for k, a in enumerate("xyz"))
     return f"{shape} of {len(ref)} points from the start end effector ({span})"
+
+
+def wave_probe():
+    """Experiment 3b's obstacle: a vertical cylinder (a wave probe, 0.8 m tall, 5 cm radius) standing across
+    the straight line from the start end effector to the goal, which it blocks for the arm's links."""
+    from agsim_aico.obstacles import CYLINDER, Obstacle
+    return Obstacle(CYLINDER, (0.8, 0.05), (1.9, -2.05, 1.6), name="wave_probe")
+
+
+def experiment_order(n):
+    """Sort key of experiment labels: 1, 2, 3, '3b', 4, ... (numbers, then a letter suffix)."""
+    s = str(n)
+    digits = "".join(c for c in s if c.isdigit())
+    return (int(digits) if digits else 0, s[len(digits):])
 
 
 def arm_experiments():
@@ -93,6 +109,16 @@ def arm_experiments():
                       "Figs. 24-25", "Fig. 24", "rrt",
                       "RRT only finds a feasible path, not an optimal one; AICO infers the optimal trajectory "
                       "(Fig. 25).", goal=GOAL),
+        ArmExperiment("3b", "reach_aico_vs_rrt_obstacle", "Target reaching around a wave probe: AICO vs RRT",
+                      "reach", ["aico", "rrt", "rrt_raw"], "experiment 3 (Figs. 24-25) with an obstacle",
+                      "Fig. 24 with a wave probe", "aico",
+                      "RRT only finds a feasible path, not an optimal one; AICO infers the optimal trajectory "
+                      "(Fig. 25). Here a wave probe (vertical cylinder) blocks the straight line: both planners "
+                      "get the same obstacle (one world, SetObstacles) and must go around it.", goal=GOAL,
+                      rho_final=1e5, compare_with=3, obstacles=[wave_probe()],
+                      extras={"rho_final_note": "rho_T = 1e5 (agsim_aico.arm.GOAL_WEIGHT, the physical-unit "
+                              "default): with the thesis' 1e3 the detour's plan ends off the goal and its retimed "
+                              "trajectory breaks a velocity limit (aico_node: velocity_limit_violated)"}),
         ArmExperiment(4, "track_sine", "Sinusoidal reference tracking", "track", ["aico"], "Figs. 26-28", "Fig. 26",
                       "aico", "The inferred trajectory tracks the sinusoidal reference very well (Figs. 27-28).",
                       T=TRACK_T, h=TRACK_H, reference=sine,

@@ -178,3 +178,49 @@ def execution_error(path, run, title):
         a.legend(fontsize=7, ncol=3)
     fig.suptitle(title)
     return _save(fig, path)
+
+
+def ee_top_view(path, runs, obstacles, goal=None, title="End-effector paths around the obstacles", margin=0.05):
+    """EE paths (planned and executed) from above (x-y) and from the side (x-z) with the obstacles'
+    outlines (solid) and their safety margin (dashed). runs: list of (label, run, style key)."""
+    from matplotlib.patches import Circle, Rectangle
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.6))
+    for ax, (i, j), names in ((axes[0], (0, 1), ("x", "y")), (axes[1], (0, 2), ("x", "z"))):
+        for label, run, key in runs:
+            p = run["plan_ee"]
+            ax.plot(p[:, i], p[:, j], label=f"{label} planned", **STYLE[key])
+            ex = run.get("exec")
+            if ex is not None and len(ex.t):
+                ax.plot(ex.ee[:, i], ex.ee[:, j], label=f"{label} executed (sim)", lw=1.0, ls="-.",
+                        **STYLE.get(key + "_exec", STYLE["exec"]))
+        for ob in obstacles:
+            c = np.asarray(ob.position)
+            if ob.type == 3:
+                r, half = ob.dimensions[1], 0.5 * ob.dimensions[0]
+                size = (r, r, half)
+            elif ob.type == 2:
+                size = (ob.dimensions[0],) * 3
+            else:
+                size = tuple(0.5 * np.asarray(ob.dimensions))
+            for pad, ls in ((0.0, "-"), (margin, "--")):
+                if ob.type in (2, 3) and (i, j) == (0, 1):
+                    patch = Circle((c[i], c[j]), size[0] + pad, fill=pad == 0, alpha=0.5 if pad == 0 else 1,
+                                   color="tab:brown", ls=ls, lw=1.2)
+                else:
+                    patch = Rectangle((c[i] - size[i] - pad, c[j] - size[j] - pad), 2 * (size[i] + pad),
+                                      2 * (size[j] + pad), fill=pad == 0, alpha=0.5 if pad == 0 else 1,
+                                      color="tab:brown", ls=ls, lw=1.2)
+                ax.add_patch(patch)
+        if goal is not None:
+            ax.scatter(goal[i], goal[j], color="tab:red", marker="*", s=120, label="goal", zorder=5)
+        if runs:
+            s0 = runs[0][1]["plan_ee"][0]
+            ax.scatter(s0[i], s0[j], color="k", marker="o", s=30, label="start", zorder=5)
+        ax.set_xlabel(f"{names[0]} (m)")
+        ax.set_ylabel(f"{names[1]} (m)")
+        ax.set_title(f"{'from above' if j == 1 else 'from the side'} ({names[0]}-{names[1]})", fontsize=10)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7, loc="best")
+    fig.suptitle(title)
+    return _save(fig, path)

@@ -117,9 +117,10 @@ def _inline(text):
 def _cell(c):
     s = _inline(c)
     low = str(c).lower()
-    if low.startswith("reproduced") or low.startswith("yes") or low.startswith("pass"):
+    if low.startswith("reproduced") or low.startswith("yes") or low.startswith("pass") or low.startswith("met"):
         return f"<span class='ok'>{s}</span>"
-    if low.startswith("failed") or low.startswith("no ") or low == "no" or low.startswith("fail"):
+    if low.startswith("failed") or low.startswith("no ") or low == "no" or low.startswith("fail") or \
+            low.startswith("not met"):
         return f"<span class='bad'>{s}</span>"
     if low.startswith("differs") or low.startswith("partly"):
         return f"<span class='warn'>{s}</span>"

@@ -3,10 +3,12 @@ import glob
 import json
 import os
 import platform
+import re
 import time
 
 import numpy as np
 
+from agsim_bringup.experiments import experiment_order
 from agsim_bringup.record import dump_json
 from agsim_bringup.report import Doc, fmt
 
@@ -96,6 +98,10 @@ def headline(exps):
         checks.update(exp3_aico_path_m=la, exp3_rrt_path_m=lr, exp3_rrt_raw_path_m=lw,
                       exp3_aico_final_error_executed_m=ea,
                       exp3_rrt_final_error_executed_m=er, exp3_aico_planned_final_error_m=pfe)
+    row = obstacle_row(runs("3b"))
+    if row:
+        rows.append(row[0])
+        checks.update(row[1])
     for n, shape in ((4, "sinusoidal"), (5, "elliptical")):
         r = runs(n).get("aico")
         if r:
@@ -135,10 +141,93 @@ def headline(exps):
                      f"vs RRT {mm(mr)}; RMS per axis executed AICO {xyz_mm(_g(a6, 'executed', 'path_error_rms_xyz'))}"
                      f", RRT {xyz_mm(_g(r6, 'executed', 'path_error_rms_xyz'))}", verdict])
         checks.update(exp6_aico_path_error_m=pa, exp6_rrt_path_error_m=pr)
-    for n, e in sorted(exps.items()):
+    for n, e in sorted(exps.items(), key=lambda kv: experiment_order(kv[0])):
         if e["errors"] and not e["runs"]:
             rows.append([str(n), e["claim"], "; ".join(e["errors"]), "failed"])
     return rows, checks
+
+
+def obstacle_row(runs):
+    """Experiment 3b's headline row (AICO vs RRT around the wave probe) and its checks, or None."""
+    a, r, w = runs.get("aico"), runs.get("rrt"), runs.get("rrt_raw")
+    if not (a or r):
+        return None
+    la, lr, lw = (_g(x, "planned", "ee_path_length_m") for x in (a, r, w))
+    ja, jr = _g(a, "executed", "ee_jerk_rms"), _g(r, "executed", "ee_jerk_rms")
+    ca, cr = _g(a, "planned", "clearance_m"), _g(r, "planned", "clearance_m")
+    xa, xr = _g(a, "executed", "clearance_m"), _g(r, "executed", "clearance_m")
+    ea, er = _g(a, "executed", "final_error_m"), _g(r, "executed", "final_error_m")
+    if la is None or lr is None:
+        verdict = "failed: " + ("AICO" if la is None else "RRT") + " has no plan"
+    elif ca is not None and cr is not None and min(ca, cr) <= 0:
+        verdict = "differs: a plan touches the probe"
+    elif la < lr:
+        verdict = (f"reproduced: AICO's path is {100 * (lr / la - 1):.1f} % shorter than RRT's"
+                   + (f", {100 * (lw / la - 1):.0f} % shorter than the unsimplified RRT path" if lw else "")
+                   + (f"; RRT's executed jerk is {jr / ja:.1f}x AICO's" if ja and jr else "")
+                   + f"; AICO keeps {mm(ca)} from the probe, RRT {mm(cr)}")
+    else:
+        verdict = f"differs: RRT's path is shorter ({fmt(lr, 'm')} vs AICO {fmt(la, 'm')})"
+    meas = (f"EE path length AICO {fmt(la, 'm')} vs RRT {fmt(lr, 'm')} (not simplified {fmt(lw, 'm')}); executed "
+            f"EE jerk RMS AICO {fmt(ja, 'm/s^3')} vs RRT {fmt(jr, 'm/s^3')}; arm clearance to the probe planned AICO "
+            f"{mm(ca)} vs RRT {mm(cr)}, executed {mm(xa)} vs {mm(xr)}; final EE error executed AICO {mm(ea)}, "
+            f"RRT {mm(er)}")
+    checks = {"exp3b_aico_path_m": la, "exp3b_rrt_path_m": lr, "exp3b_rrt_raw_path_m": lw,
+              "exp3b_aico_clearance_m": ca, "exp3b_rrt_clearance_m": cr, "exp3b_aico_final_error_executed_m": ea,
+              "exp3b_rrt_final_error_executed_m": er}
+    return ["3b (exp. 3 with a wave probe)", "RRT finds a feasible, not an optimal path; AICO's is optimal (both "
+            "must go around the probe)", meas, verdict], checks
+
+
+def figure_numbers(text):
+    """{35, 36} of 'Figs. 35-36', {41, 42} of 'Figs. 41, 42', {46} of 'Fig. 46'."""
+    nums = set()
+    for a, b in re.findall(r"(\d+)\s*(?:-\s*(\d+))?", str(text)):
+        nums.update(range(int(a), int(b or a) + 1))
+    return nums
+
+
+def unicycle_claims(d):
+    """(claims of agsim_aico's claims.json, {figure number: [png]}) of an ``experiments`` output folder."""
+    path = os.path.join(d, "claims.json")
+    claims = []
+    if os.path.exists(path):
+        with open(path, encoding="utf-8") as f:
+            claims = json.load(f)
+    figs = {}
+    for p in sorted(glob.glob(os.path.join(d, "**", "*.png"), recursive=True)):
+        m = re.match(r"fig(\d+)_", os.path.basename(p))
+        if m:
+            figs.setdefault(int(m.group(1)), []).append(p)
+    return claims, figs
+
+
+def unicycle_section(doc, d, out):
+    """Experiments 7-11 as the arm's: thesis claim, measured figure, verdict, and the figures beside."""
+    claims, figs = unicycle_claims(d)
+    uni = [c for c in claims if experiment_order(c.get("experiment"))[0] >= 7]
+    if not uni:
+        doc.p(f"**No unicycle claims** in `{os.path.relpath(os.path.join(d, 'claims.json'), out)}`.")
+    else:
+        doc.table(["experiment", "figure", "thesis claim", "measured here", "verdict"],
+                  [[c["experiment"], c["figure"], c["claim"], c["measured"], c["verdict"]] for c in uni])
+        met = sum(str(c["verdict"]).startswith("met") for c in uni)
+        doc.p(f"{met} of {len(uni)} claims met (from `{os.path.relpath(os.path.join(d, 'claims.json'), out)}`; "
+              f"every run's numbers in `{os.path.relpath(os.path.join(d, 'results.md'), out)}`).")
+    shown = set()
+    for exp in sorted({c["experiment"] for c in uni}, key=experiment_order):
+        nums = sorted(set().union(*(figure_numbers(c["figure"]) for c in uni if c["experiment"] == exp)))
+        pngs = [p for n in nums for p in figs.get(n, []) if p not in shown]
+        if pngs:
+            doc.h(3, f"Experiment {exp}: " + ", ".join(f"Fig. {n}" for n in nums))
+            doc.images([(p, os.path.basename(p)) for p in pngs])
+            shown.update(pngs)
+    rest = [p for ps in figs.values() for p in ps if p not in shown] + \
+        [p for p in sorted(glob.glob(os.path.join(d, "**", "*.png"), recursive=True))
+         if not re.match(r"fig\d+_", os.path.basename(p))]
+    if rest:
+        doc.h(3, "agsim_aico's other figures (planned only)")
+        doc.images([(p, os.path.relpath(p, d)) for p in sorted(set(rest))])
 
 
 def contacts_text(x):
@@ -161,6 +250,7 @@ def metric_rows(res):
         ("gantry travel |dx|+|dy|", "gantry_travel_m", lambda v: fmt(v, "m")),
         ("arm joint travel", "arm_travel_rad", lambda v: fmt(v, "rad")),
         ("EE jerk (RMS)", "ee_jerk_rms", lambda v: fmt(v, "m/s^3")),
+        ("arm clearance to the obstacles, min (link spheres)", "clearance_m", mm),
         ("duration", "duration_s", lambda v: fmt(v, "s")),
         ("tracking error at the reference's times, RMS (x, y, z)", "tracking_rms_xyz", xyz_mm),
         ("tracking error at the reference's times, max (x, y, z)", "tracking_max_xyz", xyz_mm),
@@ -213,7 +303,7 @@ def build_report(demo, selected, total, fatal=None):
           "and in the simulator ('partly' when only the plan). Tracking errors are taken at the reference's "
           "times; a run with its own timing (RRT's Cartesian path) is compared at the same fraction of its "
           "duration. 'distance to the reference path' ignores timing (nearest reference point).")
-    first_img = next((img for n in sorted(exps) for img in exps[n]["images"]), None)
+    first_img = next((img for n in sorted(exps, key=experiment_order) for img in exps[n]["images"]), None)
     if first_img:
         doc.image(first_img, os.path.basename(first_img))
     doc.h(2, "Components")
@@ -221,7 +311,7 @@ def build_report(demo, selected, total, fatal=None):
               [[k, "yes" if ok else "no (missing)", d] for k, (ok, d) in demo.components.items()])
     # ------------------------------------------------------------------ timing table
     trows = []
-    for n, e in sorted(exps.items()):
+    for n, e in sorted(exps.items(), key=lambda kv: experiment_order(kv[0])):
         for planner, m in e["runs"].items():
             p, x = m.get("planned", {}), m.get("executed", {})
             shared = f" (run of exp. {e['shared'][planner]})" if planner in e["shared"] else ""
@@ -242,10 +332,16 @@ def build_report(demo, selected, total, fatal=None):
         if e.kind == "reach":
             doc.p(f"Start q = {list(np.round(e_start(), 4))}; goal {list(e.goal)} m; T = {e.T}, h = {e.h} s; "
                   f"rho = {e.rho_path:g} for t < T, {e.rho_final:g} at T; H = "
-                  + ("I" if e.H is None else f"diag{tuple(e.H)}") + ".")
+                  + ("I" if e.H is None else f"diag{tuple(e.H)}") + "."
+                  + (f" {e.extras['rho_final_note']}." if "rho_final_note" in e.extras else ""))
         else:
             doc.p(f"Reference ({e.extras.get('reference_source', '')}): {e.extras.get('reference', '')}, over "
                   f"{e.duration:g} s; rho = {e.rho_track:g} at every t; T = {e.T}, h = {e.h} s.")
+        for o in e.obstacles:
+            doc.p(f"Obstacle `{o.name}`: {o.kind} {list(o.dimensions)} m (shape_msgs/SolidPrimitive) at "
+                  f"{list(o.position)} m, sent through agsim_msgs/SetObstacles to "
+                  + (", ".join(f"`{n}`" for n in (res or {}).get("world", [])) or "no service")
+                  + " (one world for both planners); the arm's links keep 5 cm from it in AICO's plan.")
         if res is None:
             doc.p("**Not run.**")
             continue
@@ -279,12 +375,7 @@ def build_report(demo, selected, total, fatal=None):
         doc.p(f"`rosrun agsim_aico experiments --out {os.path.relpath(u['dir'], out)}` ran in "
               f"{u['wall_time_s']:.1f} s; its results and figures follow (plans only: the unicycle has no "
               "simulator).")
-        md = sorted(glob.glob(os.path.join(u["dir"], "**", "*.md"), recursive=True))
-        for path in md[:1]:
-            with open(path, encoding="utf-8") as f:
-                doc.code(f.read()[:6000])
-        pngs = sorted(glob.glob(os.path.join(u["dir"], "**", "*.png"), recursive=True))
-        doc.images([(p, os.path.relpath(p, u["dir"])) for p in pngs])
+        unicycle_section(doc, u["dir"], out)
     # ------------------------------------------------------------------ files
     bags = sorted(glob.glob(os.path.join(out, "bags", "*.bag")))
     doc.h(2, "Recordings and files")

@@ -270,6 +270,53 @@ def sphere_marker(ns, mid, p, color, size=0.05):
     return m
 
 
+def obstacle_marker(ns, mid, ob, color=(0.55, 0.45, 0.35, 0.85)):
+    """An agsim_aico.obstacles.Obstacle as an RViz marker (BOX / SPHERE / CYLINDER in its world pose)."""
+    from visualization_msgs.msg import Marker
+    kind = {1: Marker.CUBE, 2: Marker.SPHERE, 3: Marker.CYLINDER}[ob.type]
+    m = _marker(ns, mid, kind, color, 1.0)
+    if ob.type == 1:
+        m.scale.x, m.scale.y, m.scale.z = (float(v) for v in ob.dimensions)
+    elif ob.type == 2:
+        m.scale.x = m.scale.y = m.scale.z = 2.0 * float(ob.dimensions[0])
+    else:   # SolidPrimitive CYLINDER [height, radius]; RViz's cylinder: scale x, y = diameters, z = height
+        m.scale.x = m.scale.y = 2.0 * float(ob.dimensions[1])
+        m.scale.z = float(ob.dimensions[0])
+    m.pose.position = _point(ob.position)
+    m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z, m.pose.orientation.w = ob.orientation
+    return m
+
+
+def obstacle_msg(ob):
+    """agsim_msgs/Obstacle (shape_msgs/SolidPrimitive + world pose) of an agsim_aico.obstacles.Obstacle."""
+    from agsim_msgs.msg import Obstacle
+    from shape_msgs.msg import SolidPrimitive
+    msg = Obstacle(name=ob.name, shape=SolidPrimitive(type=int(ob.type), dimensions=[float(v) for v in ob.dimensions]))
+    msg.pose.position = _point(ob.position)
+    o = msg.pose.orientation
+    o.x, o.y, o.z, o.w = (float(v) for v in ob.orientation)
+    return msg
+
+
+def set_obstacles(obstacles, timeout=10.0):
+    """Send the same obstacles to every agsim_msgs/SetObstacles service (planner and AICO node: one world).
+
+    Returns the service names that accepted; raises RuntimeError naming a service that refused."""
+    import rospy
+    from agsim_msgs.srv import SetObstacles
+    names = sorted(find_services("agsim_msgs/SetObstacles"))
+    msgs = [obstacle_msg(o) for o in obstacles]
+    for name in names:
+        rospy.wait_for_service(name, timeout=timeout)
+        try:
+            res = rospy.ServiceProxy(name, SetObstacles)(obstacles=msgs)
+        except rospy.ServiceException as e:
+            raise RuntimeError(f"{name}: {e}") from None
+        if not res.success:
+            raise RuntimeError(f"{name} refused the obstacles: {res.message}")
+    return names
+
+
 def delete_all():
     from visualization_msgs.msg import Marker
     m = Marker()

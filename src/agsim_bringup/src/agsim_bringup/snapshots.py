@@ -16,7 +16,8 @@ from agsim_bringup import ros_io
 
 LEGEND = {"aico": "green: AICO plan", "rrt": "blue: RRT plan", "rrt_raw": "cyan: RRT not simplified",
           "executed": "orange: executed (sim)",
-          "reference": "red: goal / reference", "compare": "purple: other planner executed", "ee": "yellow: EE now"}
+          "reference": "red: goal / reference", "compare": "purple: other planner executed", "ee": "yellow: EE now",
+          "obstacle": "brown: obstacle (wave probe)"}
 
 
 def frame_indices(t, count):
@@ -28,9 +29,10 @@ def frame_indices(t, count):
     return sorted({int(np.argmin(np.abs(t - x))) for x in targets})
 
 
-def path_markers(paths, reference=None, goal=None, ee=None):
-    """Markers for {name: (color key, points)} paths, a reference polyline, a goal point and the EE now."""
-    ms = []
+def path_markers(paths, reference=None, goal=None, ee=None, obstacles=()):
+    """Markers for {name: (color key, points)} paths, a reference polyline, a goal point, the EE now and
+    obstacles (agsim_aico.obstacles.Obstacle)."""
+    ms = [ros_io.obstacle_marker("obstacles", 200 + k, ob) for k, ob in enumerate(obstacles)]
     for i, (name, (ckey, pts)) in enumerate(paths.items()):
         if pts is not None and len(pts) > 1:
             ms.append(ros_io.path_marker(name, i, pts, ros_io.COLORS[ckey], 0.012 if ckey == "executed" else 0.022))
@@ -81,6 +83,19 @@ def capture(rviz, out_png, settle=0.8, timeout=20.0, crop=CROP, interval=0.3):
     return out_png
 
 
+def wrap_legend(legend, width_px, char_px=11):
+    """The comma-separated legend in lines that fit ``width_px`` at about ``char_px`` per character."""
+    lines, cur = [], ""
+    for item in legend.split(", "):
+        cand = f"{cur}, {item}" if cur else item
+        if cur and len(cand) * char_px > width_px:
+            lines.append(cur + ",")
+            cur = item
+        else:
+            cur = cand
+    return lines + ([cur] if cur else [])
+
+
 def montage(pngs, out_png, title, legend, tile=None, width=640):
     """Labelled frames side by side (ImageMagick montage), a title and legend on top."""
     if shutil.which("montage") is None or not pngs:
@@ -93,8 +108,9 @@ def montage(pngs, out_png, title, legend, tile=None, width=640):
     args += ["-tile", tile, "-geometry", f"{width}x{int(width * 0.75)}+4+4", "-pointsize", "22",
              "-background", "white", "-title", title, "-font", "DejaVu-Sans", out_png + ".tmp.png"]
     subprocess.run(args, check=True, capture_output=True)
+    lines = wrap_legend(legend, (n if n <= 3 else (n + 1) // 2) * (width + 8))
     subprocess.run(["convert", out_png + ".tmp.png", "-gravity", "South", "-background", "white", "-splice",
-                    "0x34", "-pointsize", "20", "-font", "DejaVu-Sans", "-annotate", "+0+6", legend, out_png],
-                   check=True, capture_output=True)
+                    f"0x{8 + 26 * len(lines)}", "-pointsize", "20", "-font", "DejaVu-Sans", "-annotate", "+0+6",
+                    "\n".join(lines), out_png], check=True, capture_output=True)
     os.remove(out_png + ".tmp.png")
     return out_png

@@ -29,15 +29,37 @@ def test_references_start_at_the_start_end_effector():
 
 def test_select_experiments():
     exps = X.arm_experiments()
-    assert [e.number for e in exps] == [1, 2, 3, 4, 5, 6]
+    assert [e.number for e in exps] == [1, 2, 3, "3b", 4, 5, 6]
     assert [e.number for e in X.select(exps, quick=True)] == [3]
+    assert [e.number for e in X.select(exps, ["3b"])] == ["3b"]
     assert [e.number for e in X.select(exps, ["1", "track_sine"])] == [1, 4]
     with pytest.raises(ValueError, match="unknown experiment"):
         X.select(exps, ["9"])
     # experiment 3's AICO problem is experiment 1's, 6's is 5's
     assert exps[0].aico_key() == exps[2].aico_key()
-    assert exps[4].aico_key() == exps[5].aico_key()
+    assert exps[5].aico_key() == exps[6].aico_key()
     assert exps[0].aico_key() != exps[1].aico_key()
+    # 3b is 3 with an obstacle: not the same AICO problem (its plan must not be reused)
+    assert exps[3].aico_key() != exps[2].aico_key() and exps[3].obstacles and not exps[2].obstacles
+    assert sorted(["6", "3b", 1, "3", 12, "2"], key=X.experiment_order) == [1, "2", "3", "3b", "6", 12]
+
+
+def test_wave_probe_blocks_the_straight_line():
+    """Experiment 3b's probe must block the straight start-goal EE line (within its radius + the 5 cm margin,
+    over the line's height) and leave the start clear."""
+    from agsim_aico.obstacles import ArmCollision
+    from agsim_description import load_model
+    robot = load_model()
+    probe = X.wave_probe()
+    # the straight EE line passes within the probe's radius + 5 cm of its axis
+    s = np.linspace(0, 1, 200)[:, None]
+    line = X.START_EE + s * (X.GOAL - X.START_EE)
+    axis_dist = np.hypot(line[:, 0] - probe.position[0], line[:, 1] - probe.position[1])
+    assert axis_dist.min() < probe.dimensions[1] + 0.05
+    zlo, zhi = probe.position[2] - probe.dimensions[0] / 2, probe.position[2] + probe.dimensions[0] / 2
+    assert zlo < line[:, 2].min() and line[:, 2].max() < zhi
+    col = ArmCollision(robot, [probe], eps=0.0)
+    assert col.distances(X.START[None]).min() > 0.05     # the start is clear of it
 
 
 def test_path_length_and_travel():
@@ -110,6 +132,18 @@ def test_run_metrics_and_headline():
     h, r = metric_rows({"runs": {"aico": ra, "rrt": rr}})
     assert h == ["metric", "AICO planned", "AICO executed (sim)", "RRT planned", "RRT executed (sim)"]
     assert r[0][0] == "final EE error" and r[0][2] == "1 mm"
+    # experiment 3b: shorter AICO path with clearance on both -> reproduced; a plan into the probe -> differs
+    e3b = exps["3b"]
+    ra, rr = make_run(e3b, "aico"), make_run(e3b, "rrt", detour=0.3)
+    ra["planned"]["clearance_m"], rr["planned"]["clearance_m"] = 0.05, 0.01
+    rows, checks = headline({"3b": {"runs": {"aico": ra, "rrt": rr}, "errors": [], "claim": "", "shared": {}}})
+    assert rows[0][0].startswith("3b") and rows[0][3].startswith("reproduced"), rows[0]
+    assert "clearance to the probe planned AICO 50 mm vs RRT 10 mm" in rows[0][2]
+    assert checks["exp3b_rrt_clearance_m"] == 0.01
+    rr["planned"]["clearance_m"] = -0.002
+    rows, _ = headline({"3b": {"runs": {"aico": ra, "rrt": rr}, "errors": [], "claim": "", "shared": {}}})
+    assert rows[0][3].startswith("differs: a plan touches")
+    assert any(row[0].startswith("arm clearance") for row in metric_rows({"runs": {"aico": ra}})[1])
 
 
 def test_tracking_metrics():
@@ -149,3 +183,42 @@ def test_fmt_and_json(tmp_path):
     data = json.loads((tmp_path / "x.json").read_text())
     assert data == {"a": [0, 1, 2], "b": None, "c": 2.5, "d": 1}
     assert os.path.getsize(tmp_path / "x.json") > 0
+
+
+def test_unicycle_claim_table_from_claims_json(tmp_path):
+    """agsim_aico's claims.json becomes the claim / measured / verdict table, with each claim's figures."""
+    from agsim_bringup.report_build import figure_numbers, unicycle_section
+    assert figure_numbers("Figs. 44-45") == {44, 45} and figure_numbers("Fig. 35") == {35}
+    assert figure_numbers("Figs. 41, 42") == {41, 42}
+    d = tmp_path / "aico"
+    d.mkdir()
+    claims = [{"experiment": 1, "figure": "Fig. 18", "claim": "arm", "measured": "x", "verdict": "met"},
+              {"experiment": 7, "figure": "Fig. 35", "claim": "reaches the goal", "measured": "0.01 m",
+               "verdict": "met: within one step"},
+              {"experiment": 10, "figure": "Figs. 44-45", "claim": "re-aims", "measured": "0.2 m",
+               "verdict": "not met"}]
+    (d / "claims.json").write_text(json.dumps(claims))
+    for name in ("fig35_uni7_path.png", "fig44_uni10_a.png", "fig45_uni10_b.png", "fig18_arm1.png", "other.png"):
+        (d / name).write_bytes(b"png")
+    doc = Doc("t")
+    unicycle_section(doc, str(d), str(tmp_path))
+    tables = [b for b in doc.blocks if b[0] == "table"]
+    assert len(tables) == 1 and tables[0][1] == ["experiment", "figure", "thesis claim", "measured here", "verdict"]
+    assert [r[0] for r in tables[0][2]] == [7, 10]        # the arm's claims are not the unicycle's
+    heads = [b[2] for b in doc.blocks if b[0] == "h"]
+    assert heads[:2] == ["Experiment 7: Fig. 35", "Experiment 10: Fig. 44, Fig. 45"]
+    rows = [b[1] for b in doc.blocks if b[0] == "imgs"]
+    assert [os.path.basename(p) for p, _ in rows[1]] == ["fig44_uni10_a.png", "fig45_uni10_b.png"]
+    assert {os.path.basename(p) for p, _ in rows[2]} == {"fig18_arm1.png", "other.png"}
+    assert not any(b[0] == "code" for b in doc.blocks)
+    html = doc.html(str(tmp_path))
+    assert "<span class='ok'>met: within one step</span>" in html and "<span class='bad'>not met</span>" in html
+
+
+def test_legend_wraps_at_item_boundaries():
+    from agsim_bringup.snapshots import wrap_legend
+    items = [f"colour{k}: item {k}" for k in range(8)]
+    lines = wrap_legend(", ".join(items), 300, char_px=10)
+    assert all(len(x) * 10 <= 300 for x in lines)
+    assert ", ".join(lines).replace(",,", ",") == ", ".join(items)
+    assert wrap_legend("a: b", 10) == ["a: b"]      # one item longer than the width stays whole
