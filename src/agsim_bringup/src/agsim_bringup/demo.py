@@ -23,6 +23,9 @@ from agsim_bringup.plan import Plan, aico_library_plan
 from agsim_bringup.report_build import build_report
 
 
+RIM_Z = 1.286   # the tank's rim (a full tank's water level), m
+
+
 def find_executable(pkg, exe):
     """Path of a rosrun-able executable of a package, or None."""
     try:
@@ -63,6 +66,7 @@ class Demo:
         self.procs = {}
         self.aico_srv = {}
         self.unicycle = None
+        self.workspace_map = None
         self.selected = []
 
     # ------------------------------------------------------------------ helpers
@@ -633,6 +637,40 @@ class Demo:
         self.unicycle = {"ok": ok, "detail": detail, "dir": outdir, "wall_time_s": time.time() - t0}
         self.log(f"unicycle: {'done' if ok else 'FAILED'} in {time.time() - t0:.1f} s")
 
+    # ------------------------------------------------------------------ workspace map (agsim_sweep)
+    def run_workspace_map(self):
+        """A small workspace map through agsim_sweep (issue 16): 24 goals over the tank, z down to 1.15 m (the
+        in-water band), each planned with AICO, executed in the ROS-free simulator loop and validated."""
+        import shutil
+        try:
+            from agsim_sweep import outputs
+        except ImportError as e:
+            self.workspace_map = {"ok": False, "detail": f"agsim_sweep missing ({e})"}
+            return
+        png = os.path.join(self.dirs["plots"], "workspace_map_small.png")
+        out_dir = os.path.join(self.out, "sweep_small_map")
+        shutil.rmtree(out_dir, ignore_errors=True)   # a fresh sweep: agsim_sweep resumes from what it finds
+        serial = self.a.map_engine == "serial"
+        engine = "serial (no Dask)" if serial else "Dask distributed.LocalCluster (default size: one worker per core)"
+        self.log(f"workspace map: agsim_sweep.outputs.small_workspace_map, {engine}")
+        t0 = time.time()
+        try:
+            res = outputs.small_workspace_map(png, n=(4, 2, 3), z=(outputs.WATER_Z, 1.6), x=(0.6, 3.4), y=(-2.5, -1.6),
+                                              T=30, h=0.1, serial=serial, out_dir=out_dir)
+        except Exception as e:   # noqa: BLE001 - reported; the report still gets written
+            self.workspace_map = {"ok": False, "detail": f"{type(e).__name__}: {e}", "engine": engine}
+            self.log(f"workspace map FAILED: {e}")
+            return
+        rows = [r for r in res.rows if r.get("status", "ok") == "ok"]
+        water = [r for r in rows if float(r.get("goal_z", 9)) < RIM_Z]
+        ok = [r for r in rows if str(r.get("success")).lower() in ("true", "1")]
+        self.workspace_map = {"ok": os.path.exists(png), "png": png, "engine": engine, "wall_time_s": time.time() - t0,
+                              "sweep_wall_s": res.wall_s, "goals": res.total, "ran": res.ran, "failed": res.failed,
+                              "succeeded": len(ok), "in_water": len(water),
+                              "in_water_succeeded": sum(r in ok for r in water), "dir": out_dir}
+        self.log(f"workspace map: {len(ok)}/{res.total} goals succeed ({len(water)} in the water) in "
+                 f"{time.time() - t0:.1f} s")
+
     # ------------------------------------------------------------------ main
     def run(self):
         selected = self.selected = X.select(X.arm_experiments(), self.a.only, self.a.quick)
@@ -648,6 +686,8 @@ class Demo:
             self.run_experiment(exp)
         if not self.a.quick and not self.a.no_unicycle and not self.a.only:
             self.run_unicycle()
+        if not self.a.quick and not self.a.no_map and not self.a.only:
+            self.run_workspace_map()
         return self.finish(selected)
 
     def finish(self, selected, fatal=None):
@@ -682,6 +722,10 @@ def parse_args(argv=None):
     ap.add_argument("--seed", type=int, default=7, help="planning node seed (0 = random)")
     ap.add_argument("--node-timeout", type=float, default=40.0, help="s to wait for each node's interface")
     ap.add_argument("--unicycle-timeout", type=float, default=240.0)
+    ap.add_argument("--no-map", action="store_true", help="skip the small workspace map (agsim_sweep)")
+    ap.add_argument("--map-engine", choices=["serial", "dask"], default="serial",
+                    help="the workspace map's engine: serial (default: cheaper for 24 goals on 2 cores) or a "
+                    "Dask LocalCluster of the default size (measured: 13.2 s serial, 13.6 s Dask)")
     ap.add_argument("--goal-time", type=float, default=3.0,
                     help="goal_time_tolerance of the action goals, s (time to settle after the last point)")
     ap.add_argument("--strict-tolerance", action="store_true",

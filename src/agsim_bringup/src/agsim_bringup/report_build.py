@@ -376,6 +376,22 @@ def build_report(demo, selected, total, fatal=None):
               f"{u['wall_time_s']:.1f} s; its results and figures follow (plans only: the unicycle has no "
               "simulator).")
         unicycle_section(doc, u["dir"], out)
+    # ------------------------------------------------------------------ workspace map
+    doc.h(2, "Workspace map (agsim_sweep, issue 16)")
+    w = demo.workspace_map
+    if w is None:
+        doc.p("Not run (--quick, --only or --no-map).")
+    elif not w["ok"]:
+        doc.p(f"**Failed:** {w['detail']}")
+    else:
+        doc.p(f"`agsim_sweep.outputs.small_workspace_map`: {w['goals']} goals on a 4 x 2 x 3 grid over the tank "
+              f"(x 0.6-3.4 m, y -2.5 to -1.6 m, z 1.15-1.6 m: {w['in_water']} of them below the rim z = 1.286 m, in "
+              "the water), each planned with AICO (T = 30, h = 0.1 s), executed in the ROS-free simulator loop and "
+              f"validated; engine {w['engine']}. **{w['succeeded']}/{w['goals']} goals succeed** "
+              f"({w['in_water_succeeded']}/{w['in_water']} in the water), {w['failed']} failed jobs; "
+              f"{w['wall_time_s']:.1f} s in all (sweep {w['sweep_wall_s']:.1f} s). Table and part files in "
+              f"`{os.path.relpath(w['dir'], out)}`.")
+        doc.image(w["png"], "Workspace map: reach error and success over the tank, from above and from the side")
     # ------------------------------------------------------------------ files
     bags = sorted(glob.glob(os.path.join(out, "bags", "*.bag")))
     doc.h(2, "Recordings and files")
@@ -389,7 +405,8 @@ def build_report(demo, selected, total, fatal=None):
                "components": {k: {"ok": ok, "detail": d} for k, (ok, d) in demo.components.items()},
                "checks": checks, "headline": rows,
                "experiments": {str(n): {k: v for k, v in e.items()} for n, e in exps.items()},
-               "unicycle": None if u is None else {k: v for k, v in u.items() if k != "detail"}}
+               "unicycle": None if u is None else {k: v for k, v in u.items() if k != "detail"},
+               "workspace_map": w}
     paths = {"md": os.path.join(out, "report.md"), "html": os.path.join(out, "report.html"),
              "json": os.path.join(out, "results.json")}
     dump_json(results, paths["json"])
