@@ -5,7 +5,8 @@ Thresholds (issue 7): final end-effector error under 5 mm in simulation; AICO's 
 longer than RRT's (within 1 mm: here RRT's simplified path is the straight line to its IK goal, and
 AICO's is as straight, so the two differ by about a millimetre either way), and shorter than the
 unsimplified RRT path. Also: both runs were executed by the simulator node's action and recorded in a
-bag, report.md/report.html/results.json exist, the RViz figure was captured.
+bag, report.md/report.html/results.json exist, the RViz figure was captured, and report.html loads in
+headless Chromium without a broken image or a script error.
 """
 import os
 import shutil
@@ -72,6 +73,18 @@ class DemoQuickTest(unittest.TestCase):
         with open(os.path.join(self.out, "report.md"), encoding="utf-8") as f:
             md = f.read()
         self.assertIn(f"AICO {la:.3g} m vs RRT {lr:.3g} m", md)
+
+    def test_report_html_loads_in_a_real_browser(self):
+        """report.html in headless Chromium (agsim_sweep.browser): every image loads, no script error."""
+        from agsim_sweep.browser import check_page
+        path = os.path.join(self.out, "report.html")
+        with open(path, encoding="utf-8") as f:
+            n_img = f.read().count("<img ")
+        rep = check_page(path)
+        self.assertGreater(n_img, 3, self.log)
+        self.assertEqual(len(rep.images), n_img, rep.images)
+        self.assertEqual(rep.broken_images, [])
+        self.assertEqual(rep.errors, [])
 
     def test_rviz_figure_captured(self):
         imgs = self.results["experiments"]["3"]["images"]

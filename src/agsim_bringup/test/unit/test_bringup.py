@@ -222,3 +222,22 @@ def test_legend_wraps_at_item_boundaries():
     assert all(len(x) * 10 <= 300 for x in lines)
     assert ", ".join(lines).replace(",,", ",") == ", ".join(items)
     assert wrap_legend("a: b", 10) == ["a: b"]      # one item longer than the width stays whole
+
+
+def test_browser_check_finds_a_broken_image_in_a_generated_report(tmp_path):
+    """The check the quick-demo rostest runs on report.html can fail: a report with a missing image."""
+    import shutil
+    if not any(shutil.which(b) for b in ("chromium", "chromium-browser", "google-chrome")):
+        pytest.skip("no chromium")
+    from agsim_bringup import plots
+    from agsim_sweep.browser import check_page
+    good = plots.cost_curves(str(tmp_path / "good.png"), [("a", [3.0, 2.0, 1.0])])
+    doc = Doc("t")
+    doc.images([(good, "good")])
+    doc.write(str(tmp_path / "ok.md"), str(tmp_path / "ok.html"))
+    rep = check_page(str(tmp_path / "ok.html"))
+    assert rep.ok and len(rep.images) == 1, (rep.errors, rep.images)
+    doc.image(str(tmp_path / "missing.png"), "missing")
+    doc.write(str(tmp_path / "bad.md"), str(tmp_path / "bad.html"))
+    rep = check_page(str(tmp_path / "bad.html"))
+    assert not rep.ok and [os.path.basename(i["src"]) for i in rep.broken_images] == ["missing.png"]
