@@ -1,4 +1,5 @@
-"""The demo orchestrator: thesis Ch. V arm experiments 1-6 end to end in the simulator.
+"""The demo orchestrator: thesis Ch. V arm experiments 1-6 (and 3b: 3 around a wave probe) end to end in the
+simulator, then agsim_aico's unicycle claims (7-11) and a small workspace map (agsim_sweep).
 
 Starts a private rosmaster on a free port, robot_state_publisher, the simulator (as fast as possible,
 paused between runs), the planning node (RRT) and the AICO node, Xvfb + RViz; then for every

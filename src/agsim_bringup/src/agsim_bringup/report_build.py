@@ -212,7 +212,10 @@ def unicycle_section(doc, d, out):
         doc.table(["experiment", "figure", "thesis claim", "measured here", "verdict"],
                   [[c["experiment"], c["figure"], c["claim"], c["measured"], c["verdict"]] for c in uni])
         met = sum(str(c["verdict"]).startswith("met") for c in uni)
-        doc.p(f"{met} of {len(uni)} claims met (from `{os.path.relpath(os.path.join(d, 'claims.json'), out)}`; "
+        judged = met + sum(str(c["verdict"]).startswith("not met") for c in uni)
+        doc.p(f"{met} of {judged} claims met" + (f" ({len(uni) - judged} rows compare the two weightings)"
+                                                 if len(uni) > judged else "") +
+              f" (from `{os.path.relpath(os.path.join(d, 'claims.json'), out)}`; "
               f"every run's numbers in `{os.path.relpath(os.path.join(d, 'results.md'), out)}`).")
     shown = set()
     for exp in sorted({c["experiment"] for c in uni}, key=experiment_order):
