@@ -1,4 +1,5 @@
-"""The demo orchestrator: thesis Ch. V arm experiments 1-6 end to end in the simulator.
+"""The demo orchestrator: thesis Ch. V arm experiments 1-6 (and 3b: 3 around a wave probe) end to end in the
+simulator, then agsim_aico's unicycle claims (7-11) and a small workspace map (agsim_sweep).
 
 Starts a private rosmaster on a free port, robot_state_publisher, the simulator (as fast as possible,
 paused between runs), the planning node (RRT) and the AICO node, Xvfb + RViz; then for every
@@ -24,6 +25,9 @@ from agsim_bringup.report_build import build_report
 
 #: signals received (the first one interrupts the run; see Demo.checkpoint and main's handler)
 _SIGNALS = []
+
+
+RIM_Z = 1.286   # the tank's rim (a full tank's water level), m
 
 
 def find_executable(pkg, exe):
@@ -67,6 +71,7 @@ class Demo:
         self.procs = {}
         self.aico_srv = {}
         self.unicycle = None
+        self.workspace_map = None
         self.selected = []
 
     # ------------------------------------------------------------------ helpers
@@ -254,7 +259,10 @@ class Demo:
         if self.aico_srv:
             try:
                 p = aico_client.plan(self.aico_srv, exp, self.names, X.START)
-                if not p.cost_history:   # the service returns no cost history: the same problem in-process
+                if exp.obstacles and not p.extras.get("node_success"):   # never execute a plan judged unsafe
+                    raise RuntimeError(f"AICO node: {p.status}")
+                # the service returns no cost history: the same problem in-process (not with obstacles: not the same)
+                if not p.cost_history and not exp.obstacles:
                     try:
                         lib = aico_library_plan(exp, self.robot)
                         p.cost_history = lib.cost_history
@@ -266,6 +274,8 @@ class Demo:
                 note = f"AICO node cannot take this problem ({e})"
             except RuntimeError as e:
                 note = f"AICO node failed ({e})"
+            if exp.obstacles:   # the in-process fallback does not see the node's world
+                raise RuntimeError(note)
             self.log(f"  {note}; using the agsim_aico library in-process")
         p = aico_library_plan(exp, self.robot)
         if note:
@@ -379,6 +389,8 @@ class Demo:
                "plan_ee": np.array([self.fk(x) for x in plan.q]), "exec": execution, "exec_error": exec_error}
         run["metrics"] = record.run_metrics(exp, plan, execution, self.fk, self.robot.velocity_limit)
         m = run["metrics"]
+        if exp.obstacles:
+            self.add_clearance(exp, run)
         key = "final_error_m" if exp.kind == "reach" else "path_error_mean_m"
         what = "final EE error" if exp.kind == "reach" else "mean distance to the reference"
         ex = m.get("executed", {})
@@ -388,11 +400,50 @@ class Demo:
             self.aico_cache[exp.aico_key()] = run
         return run
 
+    def add_clearance(self, exp, run):
+        """Minimum distance of the arm's links (agsim_aico.obstacles' covering spheres: a lower bound) to the
+        experiment's obstacles over the planned and the executed trajectory."""
+        from agsim_aico.obstacles import ArmCollision
+        col = ArmCollision(self.robot, exp.obstacles, eps=0.0)
+        m = run["metrics"]
+        m["planned"]["clearance_m"] = float(np.min(col.distances(run["plan"].q)))
+        ex = run["exec"]
+        if ex is not None and len(ex.t) and "executed" in m:
+            m["executed"]["clearance_m"] = float(np.min(col.distances(ex.q)))
+
+    def set_world(self, obstacles):
+        """The same obstacles to every SetObstacles service (planner node and AICO node: one world)."""
+        names = ros_io.set_obstacles(obstacles)
+        self.log(f"  world: {len(obstacles)} obstacle(s) -> {', '.join(names) or 'no SetObstacles service'}")
+        return names
+
     def run_experiment(self, exp):
         res = {"number": exp.number, "key": exp.key, "title": exp.title, "figures": exp.figures, "claim": exp.claim,
                "runs": {}, "errors": [], "images": [], "plots": [], "shared": {}}
         self.experiments[exp.number] = res
         self.log(f"experiment {exp.number}: {exp.title}")
+        if exp.obstacles:
+            res["obstacles"] = [{"name": o.name, "kind": o.kind, "dimensions": list(o.dimensions),
+                                 "position": list(o.position)} for o in exp.obstacles]
+            try:
+                res["world"] = self.set_world(exp.obstacles)
+                if not res["world"]:
+                    raise RuntimeError("no agsim_msgs/SetObstacles service (planner / AICO node missing)")
+            except Exception as e:   # noqa: BLE001 - reported; the planners then fail on their own
+                res["errors"].append(f"obstacles: {type(e).__name__}: {e}")
+                self.log(f"  obstacles FAILED: {e}")
+                return
+        try:
+            self.plan_and_execute(exp, res)
+        finally:
+            if exp.obstacles:
+                try:
+                    self.set_world([])
+                except Exception as e:   # noqa: BLE001
+                    res["errors"].append(f"clearing the obstacles: {e}")
+        self.figures_for(exp, res)
+
+    def plan_and_execute(self, exp, res):
         for planner in exp.planners:
             try:
                 run = self.get_run(exp, planner)
@@ -411,6 +462,8 @@ class Demo:
             elif run["exec"] is not None and not run["exec"].success:
                 res["errors"].append(f"{planner.upper()} execution: the controller reported "
                                      f"{run['exec'].error_code}: {run['exec'].error_string}")
+
+    def figures_for(self, exp, res):
         try:
             res["plots"] = self.plots_for(exp)
         except Exception as e:   # noqa: BLE001
@@ -462,11 +515,11 @@ class Demo:
         if ex is not None and len(ex.t):
             paths["executed"] = ("executed", ex.ee)
             keys.append("executed")
-        keys += ["reference", "ee"]
+        keys += ["reference", "ee"] + (["obstacle"] if exp.obstacles else [])
         frames = []
         for i in idx:
             ee = self.fk(src_q[i])
-            ms = snapshots.path_markers(paths, exp.reference, exp.goal, ee)
+            ms = snapshots.path_markers(paths, exp.reference, exp.goal, ee, obstacles=exp.obstacles)
             frames.append((f"t = {src_t[i]:.1f} s", src_q[i], ms))
         self.log(f"  RViz: {len(frames)} snapshots of the {main['planner'].upper()} run")
         if not getattr(self, "rviz_warm", True):   # a fresh RViz draws half-loaded frames at first
@@ -528,6 +581,17 @@ class Demo:
                                          [("AICO", run, plots.STYLE["aico"]), ("RRT", rrt, plots.STYLE["rrt"])],
                                          list(range(9)), "Joint trajectories, AICO vs RRT (target reaching)"),
                             "Joint trajectories, AICO vs RRT"))
+        if n == "3b" and (run or rrt):
+            raw = self.runs.get((n, "rrt_raw"))
+            rs = ([("AICO", run, "aico")] if run else []) + ([("RRT", rrt, "rrt")] if rrt else []) + \
+                ([("RRT not simplified", raw, "rrt_raw")] if raw else [])
+            out.append((plots.ee_top_view(f"{P}/exp3b_ee_around_the_probe.png", rs, exp.obstacles, goal=exp.goal,
+                                          title="Experiment 3b: EE paths around the wave probe, from above"),
+                        "Experiment 3b: end-effector paths around the wave probe (from above; the circle is the "
+                        "probe, dashed its 5 cm safety margin)"))
+            out.append((plots.ee_trajectory(f"{P}/exp3b_ee_aico_vs_rrt.png", rs, goal=exp.goal,
+                                            title="Experiment 3b: EE trajectories, AICO vs RRT, with a wave probe"),
+                        "Experiment 3b: end-effector trajectories, AICO vs RRT"))
         if n in (4, 5) and run:
             f1, f2 = ("27", "28") if n == 4 else ("30", "31")
             shape = "sinusoidal" if n == 4 else "elliptical"
@@ -586,6 +650,40 @@ class Demo:
         self.unicycle = {"ok": ok, "detail": detail, "dir": outdir, "wall_time_s": time.time() - t0}
         self.log(f"unicycle: {'done' if ok else 'FAILED'} in {time.time() - t0:.1f} s")
 
+    # ------------------------------------------------------------------ workspace map (agsim_sweep)
+    def run_workspace_map(self):
+        """A small workspace map through agsim_sweep (issue 16): 24 goals over the tank, z down to 1.15 m (the
+        in-water band), each planned with AICO, executed in the ROS-free simulator loop and validated."""
+        import shutil
+        try:
+            from agsim_sweep import outputs
+        except ImportError as e:
+            self.workspace_map = {"ok": False, "detail": f"agsim_sweep missing ({e})"}
+            return
+        png = os.path.join(self.dirs["plots"], "workspace_map_small.png")
+        out_dir = os.path.join(self.out, "sweep_small_map")
+        shutil.rmtree(out_dir, ignore_errors=True)   # a fresh sweep: agsim_sweep resumes from what it finds
+        serial = self.a.map_engine == "serial"
+        engine = "serial (no Dask)" if serial else "Dask distributed.LocalCluster (default size: one worker per core)"
+        self.log(f"workspace map: agsim_sweep.outputs.small_workspace_map, {engine}")
+        t0 = time.time()
+        try:
+            res = outputs.small_workspace_map(png, n=(4, 2, 3), z=(outputs.WATER_Z, 1.6), x=(0.6, 3.4), y=(-2.5, -1.6),
+                                              T=30, h=0.1, serial=serial, out_dir=out_dir)
+        except Exception as e:   # noqa: BLE001 - reported; the report still gets written
+            self.workspace_map = {"ok": False, "detail": f"{type(e).__name__}: {e}", "engine": engine}
+            self.log(f"workspace map FAILED: {e}")
+            return
+        rows = [r for r in res.rows if r.get("status", "ok") == "ok"]
+        water = [r for r in rows if float(r.get("goal_z", 9)) < RIM_Z]
+        ok = [r for r in rows if str(r.get("success")).lower() in ("true", "1")]
+        self.workspace_map = {"ok": os.path.exists(png), "png": png, "engine": engine, "wall_time_s": time.time() - t0,
+                              "sweep_wall_s": res.wall_s, "goals": res.total, "ran": res.ran, "failed": res.failed,
+                              "succeeded": len(ok), "in_water": len(water),
+                              "in_water_succeeded": sum(r in ok for r in water), "dir": out_dir}
+        self.log(f"workspace map: {len(ok)}/{res.total} goals succeed ({len(water)} in the water) in "
+                 f"{time.time() - t0:.1f} s")
+
     # ------------------------------------------------------------------ main
     def run(self):
         selected = self.selected = X.select(X.arm_experiments(), self.a.only, self.a.quick)
@@ -601,6 +699,8 @@ class Demo:
             self.run_experiment(exp)
         if not self.a.quick and not self.a.no_unicycle and not self.a.only:
             self.run_unicycle()
+        if not self.a.quick and not self.a.no_map and not self.a.only:
+            self.run_workspace_map()
         return self.finish(selected)
 
     def finish(self, selected, fatal=None):
@@ -635,6 +735,10 @@ def parse_args(argv=None):
     ap.add_argument("--seed", type=int, default=7, help="planning node seed (0 = random)")
     ap.add_argument("--node-timeout", type=float, default=40.0, help="s to wait for each node's interface")
     ap.add_argument("--unicycle-timeout", type=float, default=240.0)
+    ap.add_argument("--no-map", action="store_true", help="skip the small workspace map (agsim_sweep)")
+    ap.add_argument("--map-engine", choices=["serial", "dask"], default="serial",
+                    help="the workspace map's engine: serial (default: cheaper for 24 goals on 2 cores) or a "
+                    "Dask LocalCluster of the default size (measured: 13.2 s serial, 13.6 s Dask)")
     ap.add_argument("--goal-time", type=float, default=3.0,
                     help="goal_time_tolerance of the action goals, s (time to settle after the last point)")
     ap.add_argument("--strict-tolerance", action="store_true",
