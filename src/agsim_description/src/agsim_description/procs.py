@@ -89,7 +89,29 @@ class ProcessGroup:
                 except ProcessLookupError:
                     pass
                 p.wait()
+        # a leader that exited can leave members of its process group behind (roscore's rosmaster, a
+        # wrapper's child): every child has a group of its own, so end whatever is left in them
+        groups = [p.pid for p in self.children]
+        for sig, grace in ((signal.SIGTERM, 2.0), (signal.SIGKILL, 0.0)):
+            left = [g for g in groups if _group_alive(g)]
+            for g in left:
+                try:
+                    os.killpg(g, sig)
+                except (ProcessLookupError, PermissionError):
+                    pass
+            deadline = time.time() + grace
+            while left and time.time() < deadline and any(_group_alive(g) for g in left):
+                time.sleep(0.05)
         self.children = []
+
+
+def _group_alive(pgid):
+    """True while the process group ``pgid`` has a member (zombies aside: they are reaped by their parent)."""
+    try:
+        os.killpg(pgid, 0)
+        return True
+    except (ProcessLookupError, PermissionError):
+        return False
 
 
 def start_master(group, port=None, timeout=15.0):

@@ -366,8 +366,12 @@ class TestJTC(unittest.TestCase):
         self.assertGreaterEqual(min(vx), -1e-9, "desired velocity reversed")
         if self.options:     # ramp over 0.5 s from the desired state: ends beyond where it was
             self.assertGreater(s.desired.positions[X], q_at[X] + 0.005)
-        else:                # hold where the robot was when the stop arrived
-            self.assertLess(abs(s.desired.positions[X] - q_at[X]), 0.01)
+        else:                # hold where the robot was when the stop arrived: a measured position of the
+            # stop window (the robot moves on while the stop travels to the simulator, further the faster the
+            # simulation runs: so not q_at itself), never a point further along the trajectory
+            ax = [q_at[X]] + [m.actual.positions[X] for m in self.states]
+            self.assertGreaterEqual(s.desired.positions[X], min(ax) - 0.01)
+            self.assertLessEqual(s.desired.positions[X], max(ax) + 0.01)
             self.assertEqual(s.desired.velocities[X], 0.0)
 
     # ------------------------------------------------------------------ old points
