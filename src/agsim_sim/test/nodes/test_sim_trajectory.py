@@ -5,6 +5,7 @@ Private parameter ~check_contact (default true) selects the contact test (gravit
 """
 import os
 import sys
+import time
 import unittest
 
 import numpy as np
@@ -32,8 +33,19 @@ class TestSimTrajectory(unittest.TestCase):
         cls.contacts = []
         rospy.Subscriber("/sim/contacts", Contacts, lambda m: cls.contacts.extend(m.contacts), queue_size=50)
 
-    def ee_from_tf(self):
-        t = self.tf.lookup_transform("world", "xystagelink_t", rospy.Time(0), rospy.Duration(10.0))
+    def ee_from_tf(self, wall_timeout=30.0):
+        """EE from tf, from transforms stamped now (sim time) or later: the latest one in the buffer can be
+        stale when robot_state_publisher lags a simulation that runs as fast as possible (bounded wall wait)."""
+        stamp = rospy.Time.now()
+        deadline = time.monotonic() + wall_timeout
+        while True:
+            try:
+                t = self.tf.lookup_transform("world", "xystagelink_t", stamp)
+                break
+            except (tf2_ros.ExtrapolationException, tf2_ros.LookupException, tf2_ros.ConnectivityException):
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(0.05)
         p = t.transform.translation
         return np.array([p.x, p.y, p.z])
 
