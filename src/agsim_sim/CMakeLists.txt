@@ -7,6 +7,25 @@ catkin_python_setup()
 
 catkin_package()
 
+# agsim_sim._loop: the Simulator's per-step loop (JTC sample + PID + G(q) by KDL + clamp + pybullet calls)
+# compiled as a pybind11 extension, built into the devel space's python package directory like
+# agsim_aico's _core; agsim_sim.sim falls back to the Python loop (the reference) without it.
+find_package(Eigen3 REQUIRED)
+find_package(orocos_kdl REQUIRED)
+find_package(pybind11 REQUIRED)
+add_library(${PROJECT_NAME}_loop MODULE src/loop/module.cpp)
+target_link_libraries(${PROJECT_NAME}_loop PRIVATE pybind11::module)
+pybind11_extension(${PROJECT_NAME}_loop)
+include_directories(${catkin_INCLUDE_DIRS})
+include_directories(SYSTEM ${EIGEN3_INCLUDE_DIRS} ${orocos_kdl_INCLUDE_DIRS})
+target_link_libraries(${PROJECT_NAME}_loop PRIVATE ${orocos_kdl_LIBRARIES})
+target_compile_features(${PROJECT_NAME}_loop PRIVATE cxx_std_17)
+# no FMA contraction: the same roundings as the numpy reference
+target_compile_options(${PROJECT_NAME}_loop PRIVATE -O2 -ffp-contract=off -Wall -Wextra)
+set_target_properties(${PROJECT_NAME}_loop PROPERTIES OUTPUT_NAME _loop
+  LIBRARY_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_PYTHON_DESTINATION})
+install(TARGETS ${PROJECT_NAME}_loop LIBRARY DESTINATION ${CATKIN_PACKAGE_PYTHON_DESTINATION})
+
 # simulator node and benchmark
 catkin_install_python(PROGRAMS scripts/bench scripts/sim_node DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 # plan validator (agsim_sim.validate): CLI

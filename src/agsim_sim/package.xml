@@ -8,6 +8,9 @@
   <license>BSD</license>
 
   <buildtool_depend>catkin</buildtool_depend>
+  <build_depend>eigen</build_depend>
+  <build_depend>pybind11-dev</build_depend>
+  <depend>liborocos-kdl-dev</depend>
   <exec_depend>actionlib_msgs</exec_depend>
   <exec_depend>agsim_msgs</exec_depend>
   <exec_depend>control_msgs</exec_depend>

@@ -6,8 +6,18 @@ model, only when gravity is on; pybullet's calculateInverseDynamics rejects this
 the URDF efforts, TORQUE_CONTROL, step, then look for contacts. G(q) is refreshed every
 ``gravity_comp_every`` steps (1 = every step). Time is kept in integer nanoseconds (``t_ns``), so
 stamps are exact multiples of the step.
+
+Two implementations of ``step``, selected by ``fast`` (default: the compiled one when built):
+- the Python loop (``fast=False``, the reference and the test oracle): controller.update,
+  physics.apply / step / state / contacts, as above;
+- the compiled loop (``agsim_sim._loop``, C++ with KDL's ChainDynParam): the same operations in the
+  same order for every step it can take alone (no body wrench, no water, no contact pair open, the
+  active goal in its path phase without a violation), calling pybullet's functions directly; every
+  other step (a path violation, the goal phase after the last point, contacts found) runs through the
+  Python loop, so results, goal outcomes and contact counts are the reference's.
 """
 import numpy as np
+import pybullet as pb
 
 from agsim_description import load_model
 from agsim_sim.controller import JointTrajectoryController
@@ -15,14 +25,44 @@ from agsim_sim.hardware_adapter import EffortAdapter, GravityCompensation
 from agsim_sim.physics import Physics
 from agsim_sim.trajectory import Limits
 
+try:
+    from agsim_sim import _loop
+except ImportError:  # not built (a source checkout without catkin_make): the Python loop only
+    _loop = None
+
+
+def compiled_available():
+    """True when the compiled loop (agsim_sim._loop) is built and importable."""
+    return _loop is not None
+
+
+def compiled_gravity(model, g=9.81):
+    """The model's KDL chain rebuilt in C++ (masses, centres of mass: all G(q) depends on)."""
+    from agsim_description.model import frame_to_matrix
+    gr = _loop.Gravity(g)
+    chain = model.chain
+    for i in range(chain.getNrOfSegments()):
+        seg = chain.getSegment(i)
+        j = seg.getJoint()
+        inertia = seg.getInertia()
+        cog = inertia.getCOG()
+        gr.add_segment(int(j.getType()), np.array([j.JointOrigin()[k] for k in range(3)]),
+                       np.array([j.JointAxis()[k] for k in range(3)]),
+                       np.ascontiguousarray(frame_to_matrix(seg.getFrameToTip()), dtype=float),
+                       float(inertia.getMass()), np.array([cog[k] for k in range(3)]))
+    gr.finish()
+    return gr
+
 
 class Simulator:
     """Arm-gantry simulation with its trajectory controller; time ``t`` in seconds from 0."""
 
     def __init__(self, model=None, gravity=True, dt=0.001, gravity_comp=True, gravity_comp_every=1,
-                 stop_on_path_violation=None, controller_config=None, urdf=None, contact_every=1, water=None):
+                 stop_on_path_violation=None, controller_config=None, urdf=None, contact_every=1, water=None,
+                 fast=None):
         """``water``: agsim_sim.water.WaterParams (on when ``enabled``), None = agsim_description's
-        water.yaml (off by default), False = off."""
+        water.yaml (off by default), False = off. ``fast``: the compiled loop (None: when built; True
+        requires it; False: the Python reference loop)."""
         self.model = model or load_model(urdf)
         cfg = self.model.config
         self.joint_names = list(cfg.joint_names)
@@ -56,6 +96,12 @@ class Simulator:
         self.tau_cmd = np.zeros(self.n)
         self.q, self.qd = self.physics.state()
         self.controller.start(self.t, self.q)
+        if fast and _loop is None:
+            raise RuntimeError("fast=True: agsim_sim._loop is not built (catkin_make)")
+        self.fast = _loop is not None if fast is None else bool(fast)
+        self._loop = None
+        self._traj_arrays = (None, None)
+        self._tol_arrays = (None, None)
 
     @property
     def gravity(self):
@@ -92,6 +138,12 @@ class Simulator:
 
         One getJointStates per step: the state read after a step is the next step's feedback.
         """
+        if self.fast:
+            return self._step_fast(count)
+        return self._step_python(count)
+
+    def _step_python(self, count):
+        """The reference loop."""
         ph, ctrl = self.physics, self.controller
         q, qd = self.q, self.qd
         for _ in range(count):
@@ -105,6 +157,90 @@ class Simulator:
             q, qd = self.q, self.qd = ph.state()
             if self.steps % self.contact_every == 0:
                 self._check_contacts()
+        return self.contacts
+
+    # ------------------------------------------------------------------ compiled loop
+    def _make_loop(self):
+        ad, ph = self.adapter, self.physics
+        pid = ad.pid
+        self._cgrav = compiled_gravity(self.model)
+        self._loop = _loop.Loop(pb, ph.body, list(ph.idx), ph.client, self.dt_ns, pid.p, pid.i, pid.d, pid.i_max,
+                                ad.velocity_ff, ph.effort_limit, self._cgrav)
+        self._out = np.zeros(7 * self.n)
+
+    def _fast_ok(self):
+        """Whether the compiled loop can take the next steps alone (else: one Python step)."""
+        ph, ctrl, ad = self.physics, self.controller, self.adapter
+        return (not ph.wrenches and not ph.applied_wrenches and ph.water is None and not self._pairs
+                and ctrl.traj is not None and (ad.gravity is None or ad.gravity is self._gc)
+                and type(ctrl) is JointTrajectoryController and type(ad) is EffortAdapter
+                and ad.pid.i_error.dtype == float and ad.pid.i_error.flags.c_contiguous)
+
+    def _trajectory_arrays(self, traj):
+        if self._traj_arrays[0] is not traj:
+            blocks = traj._blocks
+            c = np.ascontiguousarray(np.concatenate([b[0] for b in blocks]), dtype=float)
+            p1 = np.ascontiguousarray(np.concatenate([b[2] for b in blocks]), dtype=float)
+            self._traj_arrays = (traj, (np.ascontiguousarray(traj.starts, dtype=float),
+                                        np.ascontiguousarray(traj.ends, dtype=float), c, p1))
+        return self._traj_arrays[1]
+
+    def _tolerance_arrays(self, tol):
+        if self._tol_arrays[0] is not tol:
+            pos, vel = tol._limits("path")
+            self._tol_arrays = (tol, (np.ascontiguousarray(pos, dtype=float),
+                                      np.ascontiguousarray(vel if vel is not None else np.zeros(0), dtype=float)))
+        return self._tol_arrays[1]
+
+    def _step_fast(self, count):
+        if self._loop is None:
+            self._make_loop()
+        ctrl, ad, ph = self.controller, self.adapter, self.physics
+        n = self.n
+        left = int(count)
+        while left > 0:
+            if not self._fast_ok():
+                self._step_python(1)
+                left -= 1
+                continue
+            starts, ends, coefs, p1 = self._trajectory_arrays(ctrl.traj)
+            goal = ctrl.goal
+            if goal is not None:
+                pos, vel = self._tolerance_arrays(ctrl.tol)
+            else:
+                pos = vel = self._out[:0]
+            q, qd = self.q.copy(), self.qd.copy()
+            if not isinstance(ad._g, np.ndarray) or ad._g.dtype != float or ad._g.size != n:
+                ad._g = np.zeros(n)
+            else:
+                ad._g = ad._g.copy()   # the reference rebinds _g: never write into an array handed out
+            has_last = ctrl.last_time is not None
+            out = self._out
+            done, status, updates, last_time, checks = self._loop.run(
+                left, self.steps, float(ctrl.last_time) if has_last else 0.0, has_last, starts, ends, coefs, p1,
+                q, qd, ad.pid.i_error, ad._g, ad._updates, ad.gravity is not None, ad.gravity_every,
+                goal is not None, float(ctrl.goal_start), float(ctrl.goal_end), pos, vel, self.contact_every, out)
+            if done:
+                left -= done
+                self.steps += done
+                self.t_ns = self.steps * self.dt_ns
+                self.t = self.t_ns * 1e-9
+                self.q, self.qd = q, qd
+                ad._updates = updates
+                ctrl.last_time = last_time
+                o = out.reshape(7, n)
+                ctrl.q_des, ctrl.qd_des, ctrl.qdd_des, ctrl.error, ctrl.error_dot = (o[k].copy() for k in range(5))
+                self.tau_cmd = ph.tau_requested = o[5].copy()
+                ph.tau = o[6].copy()
+                if ph.applied_wrenches:
+                    ph.applied_wrenches = []
+                if checks:
+                    self.contacts = []
+            if status == _loop.CONTACTS:
+                self._check_contacts()
+            elif status == _loop.PYTHON:
+                self._step_python(1)
+                left -= 1
         return self.contacts
 
     def _check_contacts(self):

@@ -1,0 +1,259 @@
+// agsim_sim._loop: the Simulator's per-step work compiled (used by agsim_sim/sim.py's fast path).
+//
+// Per physics step, exactly the Python reference's operations in the same order (controller.update:
+// trajectory sample, errors, path-tolerance check; hardware_adapter.EffortAdapter: PID, velocity
+// feed-forward, G(q) every k updates by KDL's ChainDynParam; physics.apply's clamp), then pybullet's
+// setJointMotorControlArray / stepSimulation / getJointStates / getContactPoints called on the pybullet
+// module itself. Whatever needs Python (a path-tolerance violation, the goal phase after the last point,
+// contacts found) returns to the caller, which runs that step by the Python reference.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+
+#include <kdl/chain.hpp>
+#include <kdl/chaindynparam.hpp>
+#include <kdl/jntarray.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace py = pybind11;
+using Arr = py::array_t<double, py::array::c_style | py::array::forcecast>;
+using BArr = py::array_t<bool, py::array::c_style>;
+
+namespace {
+
+std::vector<double> vec(const Arr& a, py::ssize_t size, const char* name) {
+  if (a.size() != size) throw std::invalid_argument(std::string(name) + " has the wrong size");
+  return std::vector<double>(a.data(), a.data() + size);
+}
+
+double* mut(Arr& a, py::ssize_t size, const char* name) {
+  if (a.size() != size) throw std::invalid_argument(std::string(name) + " has the wrong size");
+  return a.mutable_data();
+}
+
+/// G(q) of a KDL chain with its masses and centres of mass (what gravity torques depend on).
+class Gravity {
+ public:
+  explicit Gravity(double g) : g_(g) {}
+  void add_segment(int type, const Arr& origin, const Arr& axis, const Arr& tip, double mass, const Arr& cog) {
+    auto o = vec(origin, 3, "origin"), w = vec(axis, 3, "axis"), T = vec(tip, 16, "tip"), c = vec(cog, 3, "cog");
+    KDL::Frame f(KDL::Rotation(T[0], T[1], T[2], T[4], T[5], T[6], T[8], T[9], T[10]), KDL::Vector(T[3], T[7], T[11]));
+    KDL::Joint j;
+    if (type == KDL::Joint::Fixed)
+      j = KDL::Joint(KDL::Joint::Fixed);
+    else if (type < KDL::Joint::TransAxis)
+      j = KDL::Joint(KDL::Vector(o[0], o[1], o[2]), KDL::Vector(w[0], w[1], w[2]), KDL::Joint::RotAxis);
+    else
+      j = KDL::Joint(KDL::Vector(o[0], o[1], o[2]), KDL::Vector(w[0], w[1], w[2]), KDL::Joint::TransAxis);
+    // Segment stores joint.pose(0)^-1 f_tip; getFrameToTip() returns joint.pose(0) f_tip (as agsim_aico's Chain)
+    chain_.addSegment(KDL::Segment(j, f, KDL::RigidBodyInertia(mass, KDL::Vector(c[0], c[1], c[2]))));
+  }
+  void finish() {
+    dyn_ = std::make_unique<KDL::ChainDynParam>(chain_, KDL::Vector(0.0, 0.0, -g_));
+    q_.resize(chain_.getNrOfJoints());
+    G_.resize(chain_.getNrOfJoints());
+  }
+  int joints() const { return chain_.getNrOfJoints(); }
+  void compute(const double* q, double* out) {
+    if (!dyn_) throw std::runtime_error("Gravity: finish() not called");
+    const int n = joints();
+    for (int i = 0; i < n; ++i) q_(i) = q[i];
+    if (dyn_->JntToGravity(q_, G_) < 0) throw std::runtime_error("KDL JntToGravity failed");
+    for (int i = 0; i < n; ++i) out[i] = G_(i);
+  }
+  py::array_t<double> call(const Arr& q) {
+    auto v = vec(q, joints(), "q");
+    py::array_t<double> out(joints());
+    compute(v.data(), out.mutable_data());
+    return out;
+  }
+
+ private:
+  double g_;
+  KDL::Chain chain_;
+  std::unique_ptr<KDL::ChainDynParam> dyn_;
+  KDL::JntArray q_, G_;
+};
+
+enum Status { DONE = 0, CONTACTS = 1, PYTHON = 2 };
+
+/// The loop: fixed gains and limits, pybullet handles; per run the trajectory and the controller's state.
+class Loop {
+ public:
+  Loop(py::object pb, int body, py::list idx, int client, int64_t dt_ns, const Arr& p, const Arr& i, const Arr& d,
+       const Arr& i_max, const Arr& vff, const Arr& effort_limit, std::shared_ptr<Gravity> gravity)
+      : n_(static_cast<int>(py::len(idx))), dt_ns_(dt_ns), gravity_(std::move(gravity)) {
+    p_ = vec(p, n_, "p");
+    i_ = vec(i, n_, "i");
+    d_ = vec(d, n_, "d");
+    imax_ = vec(i_max, n_, "i_max");
+    vff_ = vec(vff, n_, "velocity_ff");
+    lim_ = vec(effort_limit, n_, "effort_limit");
+    use_i_ = use_vff_ = false;
+    for (int k = 0; k < n_; ++k) {
+      use_i_ = use_i_ || (i_[k] != 0.0 && imax_[k] != 0.0);
+      use_vff_ = use_vff_ || vff_[k] != 0.0;
+    }
+    if (gravity_ && gravity_->joints() != n_) throw std::invalid_argument("gravity chain: wrong number of joints");
+    set_motors_ = pb.attr("setJointMotorControlArray");
+    step_ = pb.attr("stepSimulation");
+    states_ = pb.attr("getJointStates");
+    contacts_ = pb.attr("getContactPoints");
+    motor_args_ = py::make_tuple(body, idx, pb.attr("TORQUE_CONTROL"));
+    states_args_ = py::make_tuple(body, idx);
+    contact_args_ = py::make_tuple(body, body);
+    kw_ = py::dict();
+    kw_["physicsClientId"] = client;
+    forces_ = py::list(n_);
+    motor_kw_ = py::dict();
+    motor_kw_["forces"] = forces_;
+    motor_kw_["physicsClientId"] = client;
+  }
+
+  /// Run up to ``count`` steps from step number ``steps`` (the state arrays are read and written in place).
+  /// Returns (steps done, status, gravity updates, last_time or NaN, contact checks done).
+  py::tuple run(int count, int64_t steps, double last_time, bool has_last, const Arr& starts, const Arr& ends,
+                const Arr& coefs, const Arr& p1, Arr q, Arr qd, Arr i_error, Arr g_cache, int64_t updates,
+                bool gravity_on, int64_t gravity_every, int goal, double goal_start, double goal_end,
+                const Arr& path_pos, const Arr& path_vel, int contact_every, Arr out) {
+    const int n = n_;
+    const py::ssize_t m = starts.size();
+    if (m < 1 || ends.size() != m || coefs.size() != m * n * 6 || p1.size() != m * n)
+      throw std::invalid_argument("trajectory arrays differ in size");
+    const double *st = starts.data(), *en = ends.data(), *C = coefs.data(), *P1 = p1.data();
+    const double *pp = path_pos.data(), *pv = path_vel.size() == n ? path_vel.data() : nullptr;
+    double *Q = mut(q, n, "q"), *QD = mut(qd, n, "qd"), *IE = mut(i_error, n, "i_error");
+    double *G = mut(g_cache, n, "g_cache");
+    // out rows: q_des, qd_des, qdd_des, error, error_dot, tau requested, tau applied
+    double* O = mut(out, 7 * n, "out");
+    double *qdes = O, *qddes = O + n, *qdddes = O + 2 * n, *e = O + 3 * n, *ed = O + 4 * n, *tau = O + 5 * n,
+           *tap = O + 6 * n;
+    if (gravity_on && !gravity_) throw std::invalid_argument("gravity on without a chain");
+    int done = 0, checks = 0;
+    Status status = DONE;
+    for (; done < count; ++done) {
+      const double now = static_cast<double>(steps * dt_ns_) * 1e-9;
+      const double dt = has_last ? now - last_time : 0.0;
+      // Trajectory.sample: the last segment starting at or before now (the first before any)
+      py::ssize_t k = std::upper_bound(st, st + m, now) - st - 1;
+      if (k < 0) k = 0;
+      const double t0 = st[k], t1 = en[k];
+      const double* c = C + k * n * 6;
+      if (t1 <= t0 || now < t0 || now >= t1) {
+        const bool before = t1 <= t0 || now < t0;
+        for (int j = 0; j < n; ++j) {
+          qdes[j] = before ? c[6 * j] : P1[k * n + j];
+          qddes[j] = qdddes[j] = 0.0;
+        }
+      } else {
+        const double s = now - t0, s2 = s * s, s3 = s2 * s, s4 = s2 * s2, s5 = s4 * s;
+        for (int j = 0; j < n; ++j) {
+          const double* a = c + 6 * j;
+          qdes[j] = a[0] + a[1] * s + a[2] * s2 + a[3] * s3 + a[4] * s4 + a[5] * s5;
+          qddes[j] = a[1] + a[2] * (2.0 * s) + a[3] * (3.0 * s2) + a[4] * (4.0 * s3) + a[5] * (5.0 * s4);
+          qdddes[j] = a[2] * 2.0 + a[3] * (6.0 * s) + a[4] * (12.0 * s2) + a[5] * (20.0 * s3);
+        }
+      }
+      for (int j = 0; j < n; ++j) {
+        e[j] = qdes[j] - Q[j];
+        ed[j] = qddes[j] - QD[j];
+      }
+      if (goal) {  // JointTrajectoryController._check_goal: the path phase only; the rest is Python's
+        if (now >= goal_end) {
+          status = PYTHON;
+          break;
+        }
+        if (now >= goal_start) {
+          bool bad = false;
+          for (int j = 0; j < n; ++j)
+            bad = bad || std::abs(e[j]) > pp[j] || (pv != nullptr && std::abs(ed[j]) > pv[j]);
+          if (bad) {
+            status = PYTHON;
+            break;
+          }
+        }
+      }
+      last_time = now;
+      has_last = true;
+      // EffortAdapter.update: PID (+ velocity feed-forward) (+ G(q))
+      for (int j = 0; j < n; ++j) tau[j] = p_[j] * e[j] + d_[j] * ed[j];
+      if (use_i_ && dt > 0.0) {
+        for (int j = 0; j < n; ++j) {
+          IE[j] += dt * e[j];
+          tau[j] += std::min(std::max(i_[j] * IE[j], -imax_[j]), imax_[j]);
+        }
+      }
+      if (use_vff_)
+        for (int j = 0; j < n; ++j) tau[j] = tau[j] + vff_[j] * qddes[j];
+      if (gravity_on) {
+        if (updates % gravity_every == 0) gravity_->compute(Q, G);
+        ++updates;
+        for (int j = 0; j < n; ++j) tau[j] = tau[j] + G[j];
+      }
+      // Physics.apply, step, state
+      for (int j = 0; j < n; ++j) {
+        tap[j] = std::min(std::max(tau[j], -lim_[j]), lim_[j]);
+        forces_[j] = py::float_(tap[j]);
+      }
+      set_motors_(*motor_args_, **motor_kw_);
+      step_(**kw_);
+      ++steps;
+      py::tuple s = states_(*states_args_, **kw_);
+      for (int j = 0; j < n; ++j) {
+        py::tuple sj = s[j];
+        Q[j] = sj[0].cast<double>();
+        QD[j] = sj[1].cast<double>();
+      }
+      if (steps % contact_every == 0) {
+        ++checks;
+        py::object pts = contacts_(*contact_args_, **kw_);
+        if (!pts.is_none() && py::len(pts) > 0) {
+          ++done;
+          status = CONTACTS;
+          break;
+        }
+      }
+    }
+    return py::make_tuple(done, static_cast<int>(status), updates, has_last ? last_time : NAN, checks);
+  }
+
+ private:
+  int n_;
+  int64_t dt_ns_;
+  std::shared_ptr<Gravity> gravity_;
+  std::vector<double> p_, i_, d_, imax_, vff_, lim_;
+  bool use_i_, use_vff_;
+  py::object set_motors_, step_, states_, contacts_;
+  py::tuple motor_args_, states_args_, contact_args_;
+  py::dict kw_, motor_kw_;
+  py::list forces_;
+};
+
+}  // namespace
+
+PYBIND11_MODULE(_loop, m) {
+  m.doc() = "The Simulator's per-step loop compiled (C++17, orocos KDL): see agsim_sim.sim";
+  m.attr("DONE") = static_cast<int>(DONE);
+  m.attr("CONTACTS") = static_cast<int>(CONTACTS);
+  m.attr("PYTHON") = static_cast<int>(PYTHON);
+  py::class_<Gravity, std::shared_ptr<Gravity>>(m, "Gravity")
+      .def(py::init<double>(), py::arg("g"))
+      .def("add_segment", &Gravity::add_segment, py::arg("type"), py::arg("origin"), py::arg("axis"),
+           py::arg("tip"), py::arg("mass"), py::arg("cog"))
+      .def("finish", &Gravity::finish)
+      .def_property_readonly("joints", &Gravity::joints)
+      .def("__call__", &Gravity::call, py::arg("q"), "G(q) (n,) by KDL's ChainDynParam::JntToGravity");
+  py::class_<Loop>(m, "Loop")
+      .def(py::init<py::object, int, py::list, int, int64_t, const Arr&, const Arr&, const Arr&, const Arr&,
+                    const Arr&, const Arr&, std::shared_ptr<Gravity>>(),
+           py::arg("pb"), py::arg("body"), py::arg("idx"), py::arg("client"), py::arg("dt_ns"), py::arg("p"),
+           py::arg("i"), py::arg("d"), py::arg("i_max"), py::arg("velocity_ff"), py::arg("effort_limit"),
+           py::arg("gravity"))
+      .def("run", &Loop::run);
+}
