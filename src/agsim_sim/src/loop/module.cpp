@@ -81,6 +81,12 @@ class Gravity {
   KDL::JntArray q_, G_;
 };
 
+py::object call(const py::object& f, const py::tuple& args, const py::dict& kw) {
+  PyObject* r = PyObject_Call(f.ptr(), args.ptr(), kw.ptr());
+  if (r == nullptr) throw py::error_already_set();
+  return py::reinterpret_steal<py::object>(r);
+}
+
 enum Status { DONE = 0, CONTACTS = 1, PYTHON = 2 };
 
 /// The loop: fixed gains and limits, pybullet handles; per run the trajectory and the controller's state.
@@ -111,6 +117,8 @@ class Loop {
     kw_ = py::dict();
     kw_["physicsClientId"] = client;
     forces_ = py::list(n_);
+    for (int j = 0; j < n_; ++j) forces_[j] = py::float_(0.0);
+    empty_ = py::tuple(0);
     motor_kw_ = py::dict();
     motor_kw_["forces"] = forces_;
     motor_kw_["physicsClientId"] = client;
@@ -196,24 +204,30 @@ class Loop {
         ++updates;
         for (int j = 0; j < n; ++j) tau[j] = tau[j] + G[j];
       }
-      // Physics.apply, step, state
+      // Physics.apply, step, state: CPython calls with arguments built once (no allocation but the floats)
       for (int j = 0; j < n; ++j) {
         tap[j] = std::min(std::max(tau[j], -lim_[j]), lim_[j]);
-        forces_[j] = py::float_(tap[j]);
+        PyObject* f = PyFloat_FromDouble(tap[j]);
+        if (f == nullptr) throw py::error_already_set();
+        PyList_SetItem(forces_.ptr(), j, f);  // steals f, releases the previous float
       }
-      set_motors_(*motor_args_, **motor_kw_);
-      step_(**kw_);
+      call(set_motors_, motor_args_, motor_kw_);
+      call(step_, empty_, kw_);
       ++steps;
-      py::tuple s = states_(*states_args_, **kw_);
-      for (int j = 0; j < n; ++j) {
-        py::tuple sj = s[j];
-        Q[j] = sj[0].cast<double>();
-        QD[j] = sj[1].cast<double>();
+      {
+        py::object s = call(states_, states_args_, kw_);
+        if (!PyTuple_Check(s.ptr()) || PyTuple_GET_SIZE(s.ptr()) != n) throw std::runtime_error("getJointStates: bad result");
+        for (int j = 0; j < n; ++j) {
+          PyObject* sj = PyTuple_GET_ITEM(s.ptr(), j);
+          Q[j] = PyFloat_AsDouble(PyTuple_GetItem(sj, 0));
+          QD[j] = PyFloat_AsDouble(PyTuple_GetItem(sj, 1));
+        }
+        if (PyErr_Occurred()) throw py::error_already_set();
       }
       if (steps % contact_every == 0) {
         ++checks;
-        py::object pts = contacts_(*contact_args_, **kw_);
-        if (!pts.is_none() && py::len(pts) > 0) {
+        py::object pts = call(contacts_, contact_args_, kw_);
+        if (!pts.is_none() && PyObject_Length(pts.ptr()) > 0) {
           ++done;
           status = CONTACTS;
           break;
@@ -230,7 +244,7 @@ class Loop {
   std::vector<double> p_, i_, d_, imax_, vff_, lim_;
   bool use_i_, use_vff_;
   py::object set_motors_, step_, states_, contacts_;
-  py::tuple motor_args_, states_args_, contact_args_;
+  py::tuple motor_args_, states_args_, contact_args_, empty_;
   py::dict kw_, motor_kw_;
   py::list forces_;
 };
