@@ -37,7 +37,12 @@ double* mut(Arr& a, py::ssize_t size, const char* name) {
   return a.mutable_data();
 }
 
-/// G(q) of a KDL chain with its masses and centres of mass (what gravity torques depend on).
+/// G(q) of a KDL chain with its masses and centres of mass (all that gravity torques depend on).
+///
+/// ``compute``: one pass of the segment poses (KDL's Segment::pose) and one back along the chain,
+/// G_i = g M_i e_z . (w_i x (c_i - o_i)) for a revolute joint (axis w_i through o_i), g M_i e_z . w_i for
+/// a prismatic one, with M_i, c_i the mass and centre of mass of everything the joint moves: the
+/// closed form of KDL's ChainDynParam::JntToGravity (RNE at rest), which ``compute_kdl`` runs.
 class Gravity {
  public:
   explicit Gravity(double g) : g_(g) {}
@@ -58,19 +63,67 @@ class Gravity {
     dyn_ = std::make_unique<KDL::ChainDynParam>(chain_, KDL::Vector(0.0, 0.0, -g_));
     q_.resize(chain_.getNrOfJoints());
     G_.resize(chain_.getNrOfJoints());
+    const int ns = chain_.getNrOfSegments();
+    joint_of_.assign(ns, -1);
+    mass_.resize(ns);
+    cog_.resize(ns);
+    point_.resize(ns);
+    axis_.resize(ns);
+    mc_.resize(ns);
+    int j = 0;
+    for (int k = 0; k < ns; ++k) {
+      const KDL::Segment& seg = chain_.getSegment(k);
+      if (seg.getJoint().getType() != KDL::Joint::Fixed) joint_of_[k] = j++;
+      mass_[k] = seg.getInertia().getMass();
+      cog_[k] = seg.getInertia().getCOG();
+    }
   }
   int joints() const { return chain_.getNrOfJoints(); }
   void compute(const double* q, double* out) {
+    if (!dyn_) throw std::runtime_error("Gravity: finish() not called");
+    const int ns = static_cast<int>(joint_of_.size());
+    KDL::Frame T = KDL::Frame::Identity();
+    for (int k = 0; k < ns; ++k) {
+      const KDL::Segment& seg = chain_.getSegment(k);
+      const int j = joint_of_[k];
+      if (j >= 0) {
+        const KDL::Joint& jt = seg.getJoint();
+        point_[k] = T * jt.JointOrigin();
+        axis_[k] = T.M * jt.JointAxis();
+      }
+      T = T * seg.pose(j >= 0 ? q[j] : 0.0);
+      mc_[k] = mass_[k] * (T * cog_[k]);
+    }
+    double M = 0.0;
+    KDL::Vector Mc = KDL::Vector::Zero();
+    for (int k = ns - 1; k >= 0; --k) {
+      M += mass_[k];
+      Mc += mc_[k];
+      const int j = joint_of_[k];
+      if (j < 0) continue;
+      const KDL::Vector& w = axis_[k];
+      if (chain_.getSegment(k).getJoint().getType() < KDL::Joint::TransAxis) {
+        const KDL::Vector r = Mc - M * point_[k];
+        out[j] = g_ * (w.x() * r.y() - w.y() * r.x());
+      } else {
+        out[j] = g_ * M * w.z();
+      }
+    }
+  }
+  void compute_kdl(const double* q, double* out) {
     if (!dyn_) throw std::runtime_error("Gravity: finish() not called");
     const int n = joints();
     for (int i = 0; i < n; ++i) q_(i) = q[i];
     if (dyn_->JntToGravity(q_, G_) < 0) throw std::runtime_error("KDL JntToGravity failed");
     for (int i = 0; i < n; ++i) out[i] = G_(i);
   }
-  py::array_t<double> call(const Arr& q) {
+  py::array_t<double> call(const Arr& q, bool kdl) {
     auto v = vec(q, joints(), "q");
     py::array_t<double> out(joints());
-    compute(v.data(), out.mutable_data());
+    if (kdl)
+      compute_kdl(v.data(), out.mutable_data());
+    else
+      compute(v.data(), out.mutable_data());
     return out;
   }
 
@@ -79,6 +132,9 @@ class Gravity {
   KDL::Chain chain_;
   std::unique_ptr<KDL::ChainDynParam> dyn_;
   KDL::JntArray q_, G_;
+  std::vector<int> joint_of_;
+  std::vector<double> mass_;
+  std::vector<KDL::Vector> cog_, point_, axis_, mc_;
 };
 
 py::object call(const py::object& f, const py::tuple& args, const py::dict& kw) {
@@ -262,7 +318,8 @@ PYBIND11_MODULE(_loop, m) {
            py::arg("tip"), py::arg("mass"), py::arg("cog"))
       .def("finish", &Gravity::finish)
       .def_property_readonly("joints", &Gravity::joints)
-      .def("__call__", &Gravity::call, py::arg("q"), "G(q) (n,) by KDL's ChainDynParam::JntToGravity");
+      .def("__call__", &Gravity::call, py::arg("q"), py::arg("kdl") = false,
+           "G(q) (n,): the closed form, or KDL's ChainDynParam::JntToGravity when kdl is true");
   py::class_<Loop>(m, "Loop")
       .def(py::init<py::object, int, py::list, int, int64_t, const Arr&, const Arr&, const Arr&, const Arr&,
                     const Arr&, const Arr&, std::shared_ptr<Gravity>>(),

@@ -39,14 +39,16 @@ def _same(ref, fast, tol=TIGHT):
 
 
 def test_compiled_gravity_equals_pykdl():
-    """G(q) of the C++ chain (masses, centres of mass) against PyKDL's ChainDynParam, random seeded q."""
+    """G(q) of the C++ chain (masses, centres of mass), by KDL and by the closed form, against PyKDL's
+    ChainDynParam, random seeded q."""
     g_c, g_py = simmod.compiled_gravity(MODEL), GravityCompensation(MODEL)
     rng = np.random.default_rng(3)
     lo, hi = MODEL.lower, MODEL.upper
     for q in rng.uniform(np.maximum(lo, -3), np.minimum(hi, 3), (50, MODEL.n)):
         ref = g_py(q)
         assert np.abs(ref).max() > 1.0          # a real load, not zeros
-        np.testing.assert_allclose(g_c(q), ref, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(g_c(q, kdl=True), ref, rtol=0, atol=1e-12)   # the same KDL solver
+        np.testing.assert_allclose(g_c(q), ref, rtol=0, atol=1e-9)    # the closed form the loop runs
 
 
 @pytest.mark.parametrize("gravity", [True, False])
@@ -82,12 +84,12 @@ def test_path_violation_and_contacts_match_reference():
     t, p, v, a = min_jerk(above, into, 3.0, 16)
     ref, fast = _both(t, p, v, a, settle_time=0.5)
     assert ref.contact_count > 0
-    # up to the first contact the same to 1e-12; in the contact a 1e-16 difference (numpy's BLAS sums the
+    # up to the first contact the same to TIGHT; in the contact a 1e-16 difference (numpy's BLAS sums the
     # spline terms in another order) grows chaotically, as between any two BLAS builds: outcomes compared
     first = ref.contacts[0][0]
-    assert fast.contacts[0][:3] == ref.contacts[0][:3]
-    k = int(np.searchsorted(ref.t, first)) + 1
-    assert np.abs(fast.q[:k] - ref.q[:k]).max() <= 1e-12
+    assert fast.contacts[0][:3] == ref.contacts[0][:3] and fast.contacts[0][3] == pytest.approx(ref.contacts[0][3], abs=1e-9)
+    k = int(np.searchsorted(ref.t, first))
+    assert k > 1000 and np.abs(fast.q[:k] - ref.q[:k]).max() <= TIGHT
     assert fast.contact_count == ref.contact_count and fast.error_code == ref.error_code
     assert {c[1:3] for c in fast.contacts} == {c[1:3] for c in ref.contacts}
     np.testing.assert_allclose(fast.ee[-1], ref.ee[-1], rtol=0, atol=0.02)
