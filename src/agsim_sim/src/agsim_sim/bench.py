@@ -2,7 +2,9 @@
 
 Figures, all measured in the same run:
 1. baseline: the bare pybullet step loop at 1 ms (no controller, no ROS);
-2. the ROS-free Simulator loop (JTC + gravity compensation + contacts) while a trajectory runs;
+2. the ROS-free Simulator loop (JTC + gravity compensation + contacts) while a trajectory runs, compiled
+   (agsim_sim._loop, the default) and the Python reference loop, with a per-call profile of one step's
+   parts (pybullet's own calls, the controller, G(q));
 3. the sim node (real process, real_time_factor 0, use_sim_time, /clock, /joint_states at 50 Hz)
    with robot_state_publisher subscribed, executing trajectories; sim time read while paused
    (/sim/pause + /sim/step 0), so the measurement subscribes to nothing;
@@ -17,12 +19,18 @@ import subprocess
 import sys
 import time
 
-import numpy as np
+# one BLAS thread, so the serial figures and the Dask workers' compare alike (before numpy is imported)
+for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_v, "1")
 
-from agsim_description import load_model, urdf_path
-from agsim_sim.execute import execute_trajectory, min_jerk, position_ik
-from agsim_sim.sim import Simulator
-from agsim_sim.trajectory import JointTrajectory
+import numpy as np  # noqa: E402
+import pybullet as pb  # noqa: E402
+
+from agsim_description import load_model, urdf_path  # noqa: E402
+from agsim_sim.execute import execute_trajectory, min_jerk, position_ik  # noqa: E402
+from agsim_sim.hardware_adapter import GravityCompensation  # noqa: E402
+from agsim_sim.sim import Simulator, compiled_available, compiled_gravity  # noqa: E402
+from agsim_sim.trajectory import JointTrajectory  # noqa: E402
 
 
 def bare_rtf(seconds):
@@ -47,17 +55,67 @@ def shuttle(model, q_goal, legs, duration=5.0):
     return times, pos, np.zeros_like(pos)
 
 
-def simulator_rtf(seconds, model, q_goal, **kw):
+def _running(model, q_goal, seconds, **kw):
     sim = Simulator(model=model, **kw)
     t, p, v = shuttle(model, q_goal, int(seconds / 5.0) + 2)
     sim.reset(p[0])
     sim.controller.command(JointTrajectory.from_arrays(sim.joint_names, t, p, v), sim.t, sim.q)
+    return sim
+
+
+def simulator_rtf(seconds, model, q_goal, **kw):
+    sim = _running(model, q_goal, seconds, **kw)
     n = int(seconds / sim.dt)
     w, c = time.perf_counter(), time.process_time()
     sim.step(n)
     rtf = n * sim.dt / (time.perf_counter() - w), n * sim.dt / max(time.process_time() - c, 1e-9)
     sim.close()
     return rtf
+
+
+def profile(model, q_goal, calls=3000):
+    """Microseconds per call of one step's parts, the Simulator mid-trajectory (best of 3 runs each)."""
+    sim = _running(model, q_goal, 10.0, fast=False)
+    sim.step(500)
+    ph, ctrl = sim.physics, sim.controller
+    b, idx, c = ph.body, ph.idx, ph.client
+    tau = sim.tau_cmd.tolist()
+    g_py, g_c = GravityCompensation(model), compiled_gravity(model) if compiled_available() else None
+    q, qd = sim.q, sim.qd
+    parts = [
+        ("pybullet stepSimulation", lambda: pb.stepSimulation(physicsClientId=c)),
+        ("pybullet setJointMotorControlArray (TORQUE)",
+         lambda: pb.setJointMotorControlArray(b, idx, pb.TORQUE_CONTROL, forces=tau, physicsClientId=c)),
+        ("pybullet getJointStates", lambda: pb.getJointStates(b, idx, physicsClientId=c)),
+        ("pybullet getContactPoints", lambda: pb.getContactPoints(b, b, physicsClientId=c)),
+        ("Python Physics.state (getJointStates + arrays)", ph.state),
+        ("Python JTC update (sample + PID + G(q) PyKDL)", lambda: ctrl.update(sim.t, q, qd)),
+        ("Python G(q), PyKDL ChainDynParam", lambda: g_py(q)),
+    ]
+    if g_c is not None:
+        parts += [("compiled G(q), KDL ChainDynParam (+ call)", lambda: g_c(q, True)),
+                  ("compiled G(q), closed form (+ call)", lambda: g_c(q))]
+    out = []
+    for name, f in parts:
+        best = float("inf")
+        for _ in range(3):
+            w = time.perf_counter()
+            for _ in range(calls):
+                f()
+            best = min(best, (time.perf_counter() - w) / calls)
+        out.append((name, 1e6 * best))
+    sim.close()
+    for fast in ([False, True] if compiled_available() else [False]):
+        sim = _running(model, q_goal, 10.0, fast=fast)
+        sim.step(500)
+        best = float("inf")
+        for _ in range(3):
+            w = time.perf_counter()
+            sim.step(calls)
+            best = min(best, (time.perf_counter() - w) / calls)
+        out.append((f"whole Simulator.step, {'compiled' if fast else 'Python'} loop", 1e6 * best))
+        sim.close()
+    return out
 
 
 class PrivateMaster:
@@ -185,11 +243,19 @@ def main(argv=None):
           "cores (shared machine: compare each figure with the baseline of the same run; 'per CPU second' = "
           "sim seconds per CPU second the process got, i.e. the speed on a core of its own)")
     # interleaved rounds, best of each: the machine is shared, the best round is the least disturbed
-    rounds = {"base": [], "g1": [], "g10": []}
+    fast = compiled_available()
+    print(f"  BLAS threads pinned: OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}; compiled loop "
+          f"(agsim_sim._loop) {'built' if fast else 'NOT built: Python loop only'}")
+    print("  per-call profile (us per call, best of 3 x 3000, mid-trajectory):")
+    for name, us in profile(model, q_goal):
+        print(f"    {name:52s} {us:7.2f}")
+    rounds = {"base": [], "g1": [], "py1": [], "g10": [], "py10": []}
     for _ in range(args.rounds):
         rounds["base"].append(bare_rtf(3.0))
-        rounds["g1"].append(simulator_rtf(3.0, model, q_goal))
-        rounds["g10"].append(simulator_rtf(3.0, model, q_goal, gravity_comp_every=10))
+        rounds["g1"].append(simulator_rtf(3.0, model, q_goal, fast=fast))
+        rounds["py1"].append(simulator_rtf(3.0, model, q_goal, fast=False))
+        rounds["g10"].append(simulator_rtf(3.0, model, q_goal, gravity_comp_every=10, fast=fast))
+        rounds["py10"].append(simulator_rtf(3.0, model, q_goal, gravity_comp_every=10, fast=False))
     base = max(w for w, _ in rounds["base"])
 
     def fig(key):
@@ -198,8 +264,10 @@ def main(argv=None):
         return (f"{max(w):6.1f} x real time (best of {len(w)}; median {np.median(w):5.1f}; "
                 f"{100 * max(w) / base:.0f}% of baseline); per CPU second {np.median(c):5.1f} x")
     print(f"  baseline: bare pybullet step loop (no controller)           : {fig('base')}")
-    print(f"  Simulator loop: JTC + gravity comp every step + contacts    : {fig('g1')}")
-    print(f"  Simulator loop, gravity comp every 10 steps                 : {fig('g10')}")
+    print(f"  Simulator loop (compiled): JTC + G(q) every step + contacts : {fig('g1')}")
+    print(f"  Simulator loop (Python reference), the same                 : {fig('py1')}")
+    print(f"  Simulator loop (compiled), G(q) every 10 steps              : {fig('g10')}")
+    print(f"  Simulator loop (Python reference), G(q) every 10 steps      : {fig('py10')}")
     if not args.no_node:
         with PrivateMaster():
             for label, rsp, js, extra in (
