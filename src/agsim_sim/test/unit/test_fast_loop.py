@@ -87,7 +87,8 @@ def test_path_violation_and_contacts_match_reference():
     # up to the first contact the same to TIGHT; in the contact a 1e-16 difference (numpy's BLAS sums the
     # spline terms in another order) grows chaotically, as between any two BLAS builds: outcomes compared
     first = ref.contacts[0][0]
-    assert fast.contacts[0][:3] == ref.contacts[0][:3] and fast.contacts[0][3] == pytest.approx(ref.contacts[0][3], abs=1e-9)
+    assert fast.contacts[0][:3] == ref.contacts[0][:3]
+    assert fast.contacts[0][3] == pytest.approx(ref.contacts[0][3], abs=1e-9)
     k = int(np.searchsorted(ref.t, first))
     assert k > 1000 and np.abs(fast.q[:k] - ref.q[:k]).max() <= TIGHT
     assert fast.contact_count == ref.contact_count and fast.error_code == ref.error_code
