@@ -31,6 +31,9 @@ except ImportError:  # not built (a source checkout without catkin_make): the Py
     _loop = None
 
 
+_EMPTY = np.zeros(0)
+
+
 def compiled_available():
     """True when the compiled loop (agsim_sim._loop) is built and importable."""
     return _loop is not None
@@ -99,7 +102,7 @@ class Simulator:
         if fast and _loop is None:
             raise RuntimeError("fast=True: agsim_sim._loop is not built (catkin_make)")
         self.fast = _loop is not None if fast is None else bool(fast)
-        self._loop = None
+        self._loop = self._gains = None
         self._traj_arrays = (None, None)
         self._tol_arrays = (None, None)
 
@@ -160,13 +163,18 @@ class Simulator:
         return self.contacts
 
     # ------------------------------------------------------------------ compiled loop
-    def _make_loop(self):
+    def _gain_arrays(self):
         ad, ph = self.adapter, self.physics
-        pid = ad.pid
+        return (ad.pid.p, ad.pid.i, ad.pid.d, ad.pid.i_max, ad.velocity_ff, ph.effort_limit)
+
+    def _make_loop(self):
+        ph = self.physics
+        self._gains = self._gain_arrays()
+        if any(a.dtype != float or not a.flags.c_contiguous for a in self._gains):
+            self._gains = None          # the loop reads these arrays in place: Python steps only
+            return
         self._cgrav = compiled_gravity(self.model)
-        self._loop = _loop.Loop(pb, ph.body, list(ph.idx), ph.client, self.dt_ns, pid.p, pid.i, pid.d, pid.i_max,
-                                ad.velocity_ff, ph.effort_limit, self._cgrav)
-        self._out = np.zeros(7 * self.n)
+        self._loop = _loop.Loop(pb, ph.body, list(ph.idx), ph.client, self.dt_ns, *self._gains, self._cgrav)
 
     def _fast_ok(self):
         """Whether the compiled loop can take the next steps alone (else: one Python step)."""
@@ -174,7 +182,8 @@ class Simulator:
         return (not ph.wrenches and not ph.applied_wrenches and ph.water is None and not self._pairs
                 and ctrl.traj is not None and (ad.gravity is None or ad.gravity is self._gc)
                 and type(ctrl) is JointTrajectoryController and type(ad) is EffortAdapter
-                and ad.pid.i_error.dtype == float and ad.pid.i_error.flags.c_contiguous)
+                and ad.pid.i_error.dtype == float and ad.pid.i_error.flags.c_contiguous
+                and all(a is b for a, b in zip(self._gain_arrays(), self._gains)))
 
     def _trajectory_arrays(self, traj):
         if self._traj_arrays[0] is not traj:
@@ -193,10 +202,11 @@ class Simulator:
         return self._tol_arrays[1]
 
     def _step_fast(self, count):
-        if self._loop is None:
+        if self._loop is None or not all(a is b for a, b in zip(self._gain_arrays(), self._gains or ())):
             self._make_loop()
+        if self._loop is None:
+            return self._step_python(count)
         ctrl, ad, ph = self.controller, self.adapter, self.physics
-        n = self.n
         left = int(count)
         while left > 0:
             if not self._fast_ok():
@@ -208,30 +218,24 @@ class Simulator:
             if goal is not None:
                 pos, vel = self._tolerance_arrays(ctrl.tol)
             else:
-                pos = vel = self._out[:0]
-            q, qd = self.q.copy(), self.qd.copy()
-            if not isinstance(ad._g, np.ndarray) or ad._g.dtype != float or ad._g.size != n:
-                ad._g = np.zeros(n)
-            else:
-                ad._g = ad._g.copy()   # the reference rebinds _g: never write into an array handed out
+                pos = vel = _EMPTY
             has_last = ctrl.last_time is not None
-            out = self._out
-            done, status, updates, last_time, checks = self._loop.run(
+            done, status, updates, last_time, checks, q, qd, g, o = self._loop.run(
                 left, self.steps, float(ctrl.last_time) if has_last else 0.0, has_last, starts, ends, coefs, p1,
-                q, qd, ad.pid.i_error, ad._g, ad._updates, ad.gravity is not None, ad.gravity_every,
-                goal is not None, float(ctrl.goal_start), float(ctrl.goal_end), pos, vel, self.contact_every, out)
+                self.q, self.qd, ad.pid.i_error, ad._g, ad._updates, ad.pid._use_i, ad._use_vff,
+                ad.gravity is not None, ad.gravity_every, goal is not None, float(ctrl.goal_start),
+                float(ctrl.goal_end), pos, vel, self.contact_every)
             if done:
                 left -= done
                 self.steps += done
                 self.t_ns = self.steps * self.dt_ns
                 self.t = self.t_ns * 1e-9
                 self.q, self.qd = q, qd
-                ad._updates = updates
+                ad._g, ad._updates = g, updates
                 ctrl.last_time = last_time
-                o = out.reshape(7, n)
-                ctrl.q_des, ctrl.qd_des, ctrl.qdd_des, ctrl.error, ctrl.error_dot = (o[k].copy() for k in range(5))
-                self.tau_cmd = ph.tau_requested = o[5].copy()
-                ph.tau = o[6].copy()
+                ctrl.q_des, ctrl.qd_des, ctrl.qdd_des, ctrl.error, ctrl.error_dot = o[0], o[1], o[2], o[3], o[4]
+                self.tau_cmd = ph.tau_requested = o[5]
+                ph.tau = o[6]
                 if ph.applied_wrenches:
                     ph.applied_wrenches = []
                 if checks:

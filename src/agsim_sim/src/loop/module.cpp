@@ -148,20 +148,18 @@ enum Status { DONE = 0, CONTACTS = 1, PYTHON = 2 };
 /// The loop: fixed gains and limits, pybullet handles; per run the trajectory and the controller's state.
 class Loop {
  public:
-  Loop(py::object pb, int body, py::list idx, int client, int64_t dt_ns, const Arr& p, const Arr& i, const Arr& d,
-       const Arr& i_max, const Arr& vff, const Arr& effort_limit, std::shared_ptr<Gravity> gravity)
+  Loop(py::object pb, int body, py::list idx, int client, int64_t dt_ns, Arr p, Arr i, Arr d, Arr i_max, Arr vff,
+       Arr effort_limit, std::shared_ptr<Gravity> gravity)
       : n_(static_cast<int>(py::len(idx))), dt_ns_(dt_ns), gravity_(std::move(gravity)) {
-    p_ = vec(p, n_, "p");
-    i_ = vec(i, n_, "i");
-    d_ = vec(d, n_, "d");
-    imax_ = vec(i_max, n_, "i_max");
-    vff_ = vec(vff, n_, "velocity_ff");
-    lim_ = vec(effort_limit, n_, "effort_limit");
-    use_i_ = use_vff_ = false;
-    for (int k = 0; k < n_; ++k) {
-      use_i_ = use_i_ || (i_[k] != 0.0 && imax_[k] != 0.0);
-      use_vff_ = use_vff_ || vff_[k] != 0.0;
-    }
+    // the gain and limit arrays are held, not copied: the loop reads them as they are at every run
+    for (auto* a : {&p, &i, &d, &i_max, &vff, &effort_limit})
+      if (a->size() != n_) throw std::invalid_argument("gains / limits: wrong size");
+    p_arr_ = p;
+    i_arr_ = i;
+    d_arr_ = d;
+    imax_arr_ = i_max;
+    vff_arr_ = vff;
+    lim_arr_ = effort_limit;
     if (gravity_ && gravity_->joints() != n_) throw std::invalid_argument("gravity chain: wrong number of joints");
     set_motors_ = pb.attr("setJointMotorControlArray");
     step_ = pb.attr("stepSimulation");
@@ -180,22 +178,30 @@ class Loop {
     motor_kw_["physicsClientId"] = client;
   }
 
-  /// Run up to ``count`` steps from step number ``steps`` (the state arrays are read and written in place).
-  /// Returns (steps done, status, gravity updates, last_time or NaN, contact checks done).
+  /// Run up to ``count`` steps from step number ``steps`` and the state (q, qd); ``i_error`` is updated in
+  /// place. Returns (steps done, status, gravity updates, last_time or NaN, contact checks done, q, qd,
+  /// G cache, out (7, n): q_des, qd_des, qdd_des, error, error_dot, tau requested, tau applied), all new arrays.
   py::tuple run(int count, int64_t steps, double last_time, bool has_last, const Arr& starts, const Arr& ends,
-                const Arr& coefs, const Arr& p1, Arr q, Arr qd, Arr i_error, Arr g_cache, int64_t updates,
-                bool gravity_on, int64_t gravity_every, int goal, double goal_start, double goal_end,
-                const Arr& path_pos, const Arr& path_vel, int contact_every, Arr out) {
+                const Arr& coefs, const Arr& p1, const Arr& q_in, const Arr& qd_in, Arr i_error, const Arr& g_in,
+                int64_t updates, bool use_i, bool use_vff, bool gravity_on, int64_t gravity_every, int goal,
+                double goal_start, double goal_end, const Arr& path_pos, const Arr& path_vel, int contact_every) {
     const int n = n_;
     const py::ssize_t m = starts.size();
     if (m < 1 || ends.size() != m || coefs.size() != m * n * 6 || p1.size() != m * n)
       throw std::invalid_argument("trajectory arrays differ in size");
+    if (q_in.size() != n || qd_in.size() != n || g_in.size() != n) throw std::invalid_argument("state: wrong size");
     const double *st = starts.data(), *en = ends.data(), *C = coefs.data(), *P1 = p1.data();
     const double *pp = path_pos.data(), *pv = path_vel.size() == n ? path_vel.data() : nullptr;
-    double *Q = mut(q, n, "q"), *QD = mut(qd, n, "qd"), *IE = mut(i_error, n, "i_error");
-    double *G = mut(g_cache, n, "g_cache");
-    // out rows: q_des, qd_des, qdd_des, error, error_dot, tau requested, tau applied
-    double* O = mut(out, 7 * n, "out");
+    Arr q(n), qd(n), g_cache(n), out(std::vector<py::ssize_t>{7, n});
+    double *Q = q.mutable_data(), *QD = qd.mutable_data(), *G = g_cache.mutable_data(), *O = out.mutable_data();
+    std::copy(q_in.data(), q_in.data() + n, Q);
+    std::copy(qd_in.data(), qd_in.data() + n, QD);
+    std::copy(g_in.data(), g_in.data() + n, G);
+    std::fill(O, O + 7 * n, 0.0);
+    double* IE = mut(i_error, n, "i_error");
+    const double *p_ = p_arr_.data(), *i_ = i_arr_.data(), *d_ = d_arr_.data(), *imax_ = imax_arr_.data(),
+                 *vff_ = vff_arr_.data(), *lim_ = lim_arr_.data();
+    const bool use_i_ = use_i, use_vff_ = use_vff;
     double *qdes = O, *qddes = O + n, *qdddes = O + 2 * n, *e = O + 3 * n, *ed = O + 4 * n, *tau = O + 5 * n,
            *tap = O + 6 * n;
     if (gravity_on && !gravity_) throw std::invalid_argument("gravity on without a chain");
@@ -290,15 +296,15 @@ class Loop {
         }
       }
     }
-    return py::make_tuple(done, static_cast<int>(status), updates, has_last ? last_time : NAN, checks);
+    return py::make_tuple(done, static_cast<int>(status), updates, has_last ? last_time : NAN, checks, q, qd, g_cache,
+                          out);
   }
 
  private:
   int n_;
   int64_t dt_ns_;
   std::shared_ptr<Gravity> gravity_;
-  std::vector<double> p_, i_, d_, imax_, vff_, lim_;
-  bool use_i_, use_vff_;
+  Arr p_arr_, i_arr_, d_arr_, imax_arr_, vff_arr_, lim_arr_;
   py::object set_motors_, step_, states_, contacts_;
   py::tuple motor_args_, states_args_, contact_args_, empty_;
   py::dict kw_, motor_kw_;
@@ -321,8 +327,7 @@ PYBIND11_MODULE(_loop, m) {
       .def("__call__", &Gravity::call, py::arg("q"), py::arg("kdl") = false,
            "G(q) (n,): the closed form, or KDL's ChainDynParam::JntToGravity when kdl is true");
   py::class_<Loop>(m, "Loop")
-      .def(py::init<py::object, int, py::list, int, int64_t, const Arr&, const Arr&, const Arr&, const Arr&,
-                    const Arr&, const Arr&, std::shared_ptr<Gravity>>(),
+      .def(py::init<py::object, int, py::list, int, int64_t, Arr, Arr, Arr, Arr, Arr, Arr, std::shared_ptr<Gravity>>(),
            py::arg("pb"), py::arg("body"), py::arg("idx"), py::arg("client"), py::arg("dt_ns"), py::arg("p"),
            py::arg("i"), py::arg("d"), py::arg("i_max"), py::arg("velocity_ff"), py::arg("effort_limit"),
            py::arg("gravity"))
