@@ -167,6 +167,13 @@ class Simulator:
         ad, ph = self.adapter, self.physics
         return (ad.pid.p, ad.pid.i, ad.pid.d, ad.pid.i_max, ad.velocity_ff, ph.effort_limit)
 
+    def _gains_same(self):
+        """The gain / limit arrays the loop reads are still the adapter's and the physics' own."""
+        g, ad = self._gains, self.adapter
+        pid = ad.pid
+        return (g is not None and pid.p is g[0] and pid.i is g[1] and pid.d is g[2] and pid.i_max is g[3]
+                and ad.velocity_ff is g[4] and self.physics.effort_limit is g[5])
+
     def _make_loop(self):
         ph = self.physics
         self._gains = self._gain_arrays()
@@ -182,8 +189,7 @@ class Simulator:
         return (not ph.wrenches and not ph.applied_wrenches and ph.water is None and not self._pairs
                 and ctrl.traj is not None and (ad.gravity is None or ad.gravity is self._gc)
                 and type(ctrl) is JointTrajectoryController and type(ad) is EffortAdapter
-                and ad.pid.i_error.dtype == float and ad.pid.i_error.flags.c_contiguous
-                and all(a is b for a, b in zip(self._gain_arrays(), self._gains)))
+                and ad.pid.i_error.dtype == float and ad.pid.i_error.flags.c_contiguous and self._gains_same())
 
     def _trajectory_arrays(self, traj):
         if self._traj_arrays[0] is not traj:
@@ -202,7 +208,7 @@ class Simulator:
         return self._tol_arrays[1]
 
     def _step_fast(self, count):
-        if self._loop is None or not all(a is b for a, b in zip(self._gain_arrays(), self._gains or ())):
+        if self._loop is None or not self._gains_same():
             self._make_loop()
         if self._loop is None:
             return self._step_python(count)
