@@ -166,13 +166,15 @@ class Loop {
     states_ = pb.attr("getJointStates");
     contacts_ = pb.attr("getContactPoints");
     motor_args_ = py::make_tuple(body, idx, pb.attr("TORQUE_CONTROL"));
-    states_args_ = py::make_tuple(body, idx);
+    // positional where pybullet's keyword list allows it (no keyword matching per call)
+    states_args_ = py::make_tuple(body, idx, client);
+    step_args_ = py::make_tuple(client);
     contact_args_ = py::make_tuple(body, body);
     kw_ = py::dict();
     kw_["physicsClientId"] = client;
     forces_ = py::list(n_);
     for (int j = 0; j < n_; ++j) forces_[j] = py::float_(0.0);
-    empty_ = py::tuple(0);
+    empty_kw_ = py::dict();
     motor_kw_ = py::dict();
     motor_kw_["forces"] = forces_;
     motor_kw_["physicsClientId"] = client;
@@ -274,10 +276,10 @@ class Loop {
         PyList_SetItem(forces_.ptr(), j, f);  // steals f, releases the previous float
       }
       call(set_motors_, motor_args_, motor_kw_);
-      call(step_, empty_, kw_);
+      call(step_, step_args_, empty_kw_);
       ++steps;
       {
-        py::object s = call(states_, states_args_, kw_);
+        py::object s = call(states_, states_args_, empty_kw_);
         if (!PyTuple_Check(s.ptr()) || PyTuple_GET_SIZE(s.ptr()) != n) throw std::runtime_error("getJointStates: bad result");
         for (int j = 0; j < n; ++j) {
           PyObject* sj = PyTuple_GET_ITEM(s.ptr(), j);
@@ -306,8 +308,8 @@ class Loop {
   std::shared_ptr<Gravity> gravity_;
   Arr p_arr_, i_arr_, d_arr_, imax_arr_, vff_arr_, lim_arr_;
   py::object set_motors_, step_, states_, contacts_;
-  py::tuple motor_args_, states_args_, contact_args_, empty_;
-  py::dict kw_, motor_kw_;
+  py::tuple motor_args_, states_args_, step_args_, contact_args_;
+  py::dict kw_, motor_kw_, empty_kw_;
   py::list forces_;
 };
 
