@@ -25,10 +25,34 @@ from agsim_sim.hardware_adapter import EffortAdapter, GravityCompensation
 from agsim_sim.physics import Physics
 from agsim_sim.trajectory import Limits
 
-try:
-    from agsim_sim import _loop
-except ImportError:  # not built (a source checkout without catkin_make): the Python loop only
-    _loop = None
+
+def _import_loop():
+    """agsim_sim._loop: through the devel space's package relay, else (agsim_sim imported from its source
+    directory, as in some Dask workers) from an ``agsim_sim/`` directory on PYTHONPATH / sys.path, so that
+    every process of a sweep runs the same loop; None when not built (the Python loop only)."""
+    try:
+        from agsim_sim import _loop as mod
+        return mod
+    except ImportError:
+        pass
+    import glob
+    import importlib.util
+    import os
+    import sys
+    for d in os.environ.get("PYTHONPATH", "").split(os.pathsep) + sys.path:
+        for f in sorted(glob.glob(os.path.join(d or ".", "agsim_sim", "_loop*.so"))):
+            try:
+                spec = importlib.util.spec_from_file_location("agsim_sim._loop", f)
+                mod = importlib.util.module_from_spec(spec)
+                spec.loader.exec_module(mod)
+                sys.modules["agsim_sim._loop"] = mod
+                return mod
+            except ImportError:
+                continue
+    return None
+
+
+_loop = _import_loop()
 
 
 _EMPTY = np.zeros(0)
