@@ -103,8 +103,13 @@ class TestBodyWrench(unittest.TestCase):
         r = self.apply["sim"](request(force=(0.0, 0.0, -20.0), duration=1.0))
         self.assertTrue(r.success, r.status_message)
         self.assertIn("until t =", r.status_message)
-        self.wait_sim(0.8)
-        self.assertLess(self.ee()[2] - p0[2], -0.01)
+        # the lowest point while the push acts (a single /joint_states sample can lag a fast simulation)
+        t0, low = rospy.Time.now().to_sec(), 0.0
+        deadline = time.monotonic() + 60.0
+        while rospy.Time.now().to_sec() < t0 + 1.2 and time.monotonic() < deadline:
+            low = min(low, self.ee()[2] - p0[2])
+            time.sleep(0.005)
+        self.assertLess(low, -0.01)
         self.wait_sim(4.0)
         self.assertLess(np.linalg.norm(self.ee() - p0), 0.002)
 
