@@ -56,7 +56,13 @@ class TestSimTrajectory(unittest.TestCase):
         self.assertEqual(state, GoalStatus.SUCCEEDED, res.error_string)
         self.assertEqual(res.error_code, FollowJointTrajectoryResult.SUCCESSFUL)
         self.assertEqual(self.contacts, [], "contacts on /sim/contacts during the thesis trajectory")
-        self.assertGreater(len(self.sim.feedback), 50, "action feedback at action_monitor_rate (20 Hz)")
+        # feedback at action_monitor_rate (20 Hz of sim time): stamps on the 50 ms grid, none closer (a
+        # subscriber may drop some while the simulation runs as fast as possible, so not a count)
+        stamps = np.array([f.header.stamp.to_sec() for f in self.sim.feedback])
+        self.assertGreater(len(stamps), 5, "action feedback")
+        steps = np.diff(stamps) / 0.05
+        self.assertGreaterEqual(steps.min(), 1.0 - 1e-6, "feedback faster than action_monitor_rate")
+        self.assertLess(np.max(np.abs(steps - np.round(steps))), 1e-6, "feedback stamps off the 20 Hz grid")
         self.assertEqual(list(self.sim.feedback[-1].joint_names), u.NAMES)
         rospy.sleep(1.0)     # sim time: let tf catch up with the held final pose
         ee = self.ee_from_tf()
