@@ -8,7 +8,8 @@ control_msgs/FollowJointTrajectory servers of ~controller_list, default the simu
 /arm_gantry_controller/follow_joint_trajectory) and reports the executed end-effector error (FK of the
 final measured joint state) and the executor's outcome.
 Parameters: ~default_T (100), ~default_h (0.1), ~time_budget (10 s), ~action_wait (5 s: the executor's
-wait for the action servers), ~goal_time (goal_time_tolerance of the executed goal; 0, the default, keeps
+wait for the action servers), ~state_wait (3 s wall: how long a request without a start waits for the first
+/joint_states), ~goal_time (goal_time_tolerance of the executed goal; 0, the default, keeps
 the controller's constraints/goal_time),
 ~reach_tolerance (agsim_aico.requests.REACH_TOLERANCE, 5 mm: a planned final error above it reports
 status not_reached).
@@ -51,7 +52,8 @@ class AicoNode:
         self.goal_time = float(rospy.get_param("~goal_time", 0.0))
         self.reach_tol = float(rospy.get_param("~reach_tolerance", REACH_TOLERANCE))
         self.obstacles = []
-        self.lock = threading.Lock()
+        self.state_wait = float(rospy.get_param("~state_wait", 3.0))
+        self.lock = threading.Condition()
         self.joint_state, self.joint_stamp = None, 0.0
         from agsim_sim.executor import Executor
         self.executor = Executor(server_wait=self.action_wait)
@@ -68,15 +70,18 @@ class AicoNode:
             with self.lock:
                 self.joint_state = np.array([pos[n] for n in self.robot.joint_names])
                 self.joint_stamp = time.monotonic()
+                self.lock.notify_all()
 
     def start_state(self, start):
         if len(start):
             err = joint_start_error(self.robot, start)
             return (None, err) if err else (np.array(start, float), None)
-        with self.lock:
+        with self.lock:  # a request right after start-up waits (wall clock, bounded) for the first state
+            self.lock.wait_for(lambda: self.joint_state is not None, timeout=self.state_wait)
             q = None if self.joint_state is None else self.joint_state.copy()
         if q is None:
-            return None, "start: no /joint_states received yet (or pass start explicitly)"
+            return None, (f"start: no /joint_states received within ~state_wait ({self.state_wait:g} s wall); "
+                          "pass start explicitly")
         return np.clip(q, self.robot.lower, self.robot.upper), None
 
     def H(self, H_diag):
