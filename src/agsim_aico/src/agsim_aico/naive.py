@@ -1,6 +1,11 @@
 """The straightforward implementation, for the benchmark's baseline: the same AICO sweeps, with every
 message computed as the thesis' equations read (3.1.46-3.1.58, per-step ``np.linalg.inv``, A_t^-1
 formed explicitly) and the tasks evaluated one time step at a time (KDL calls per step).
+Same rules as agsim_aico.solver: adaptive damping (alpha halved, down to ``alpha_min``, after a sweep whose
+cost rises above the best so far; the best sweep is returned), x_hat clamped to the state bounds before the task
+messages (the joint-limit task acts at a clamped point), converged on (cost change < cost_tol and trajectory
+change < x_tol) or on a flat cost for ``flat_sweeps`` sweeps, and a converged belief more than ``bound_tol``
+outside the bounds (the final clamp would move the plan) reported not converged.
 
 Backward messages are kept as V_t^-1 and V_t^-1 v_t (Appendix 0.1 initialises V^-1 = 0);
 (V^-1 + R)^-1 is singular at t = T for a rank-deficient R_T, so 3.1.50-3.1.51 are used in their
@@ -16,7 +21,7 @@ inv = np.linalg.inv
 
 
 def naive_solve(problem, alpha=1.0, theta=0.1, max_repeats=3, max_sweeps=50, min_sweeps=2, cost_tol=1e-5,
-                x_tol=1e-4, s0_precision=1e10):
+                x_tol=1e-4, s0_precision=1e10, flat_sweeps=3, bound_tol=1e-4, alpha_min=1.0 / 128):
     """AICO (Appendix 0.1), literally. Returns a Result (no covariances or messages)."""
     P, m = problem, problem.model
     T, n = P.T, m.n
@@ -84,8 +89,8 @@ def naive_solve(problem, alpha=1.0, theta=0.1, max_repeats=3, max_sweeps=50, min
 
     for t in range(T + 1):
         access(t)
-    hist, times, k = [], [], 0
-    status, reason, prev = "not_converged", "", b.copy()
+    hist, times, k, flat = [], [], 0, 0
+    status, reason, prev, best = "not_converged", "", b.copy(), (np.inf, b.copy())
     while True:
         for t in range(1, T + 1):
             slice_(t, k, True)
@@ -94,17 +99,29 @@ def naive_solve(problem, alpha=1.0, theta=0.1, max_repeats=3, max_sweeps=50, min
         k += 1
         X = clamp(b)
         hist.append(P.cost(X)[0])
+        if hist[-1] <= best[0]:
+            best = (hist[-1], b.copy())
+        elif hist[-1] > best[0] * (1 + 1e-9):
+            alpha = max(alpha * 0.5, alpha_min)
         times.append(time.perf_counter() - t0)
         dx = float(np.max(np.abs(b - prev)))
         prev = b.copy()
         rel = abs(hist[-1] - hist[-2]) / abs(hist[-1]) if len(hist) > 1 else np.inf
+        flat = flat + 1 if rel < cost_tol else 0
         if k >= min_sweeps and rel < cost_tol and dx < x_tol:
             status, reason = "converged", f"relative cost change {rel:.2g}, trajectory change {dx:.2g}"
+            break
+        if k >= min_sweeps and flat >= flat_sweeps:
+            status, reason = "converged", f"cost flat for {flat} sweeps (trajectory change {dx:.2g})"
             break
         if k >= max_sweeps:
             reason = f"sweep budget {max_sweeps} exhausted"
             break
+    b = best[1]
     X = clamp(b)
+    excess = float(np.max(np.abs(X - b)))
+    if status == "converged" and excess > bound_tol:
+        status, reason = "not_converged", f"the belief exceeds the state bounds by {excess:.3g} > {bound_tol:g}"
     c, parts = P.cost(X)
     return Result(trajectory=X, covariances=np.zeros((T + 1, n, n)), controls=m.controls(X), cost=c, cost_parts=parts,
                   cost_history=hist, sweep_times=times, sweeps=k, repeats=0, status=status, reason=reason,

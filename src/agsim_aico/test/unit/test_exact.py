@@ -57,3 +57,24 @@ def test_covariance_is_inverse_belief_precision():
     assert cov.shape == (prob.T + 1, prob.model.n, prob.model.n)
     assert np.all(np.linalg.eigvalsh(cov[1:]) > 0)
     assert np.allclose(cov, np.swapaxes(cov, 1, 2), atol=1e-10)
+
+
+def test_naive_follows_the_solvers_rules_on_the_arm():
+    """naive.py is the bench's baseline: on the arm (state bounds, joint-limit task, adaptive damping, the
+    flat-cost rule) it ends where the solver ends, and both refuse a belief the final clamp would move."""
+    from agsim_aico import arm
+    from agsim_description import load_model
+    robot = load_model()
+    goal = np.array([3.9, -2.11, 1.55])  # the gantry's x travel ends at 3.0 m: the arm stretches
+    prob = arm.reach_problem(robot, goal, T=10, h=1.0)
+    a = AICO(prob, cost_tol=1e-12, x_tol=1e-10, max_sweeps=200, backend="numpy").solve()
+    b = naive_solve(prob, cost_tol=1e-12, x_tol=1e-10, max_sweeps=200)
+    assert a.converged and b.status == "converged", (a.reason, b.reason)
+    assert np.max(np.abs(a.trajectory - b.trajectory)) < 1e-4
+    assert np.linalg.norm(robot.fk(b.trajectory[-1]) - goal) < 1e-3
+    beyond = arm.reach_problem(robot, np.array([4.2, -2.11, 1.55]), joint_limit_precision=0.0)
+    opts = dict(alpha=0.8, cost_tol=1e-4, x_tol=1e-3)
+    sb = AICO(beyond, backend="numpy", **opts).solve()
+    nb = naive_solve(beyond, **opts)
+    assert sb.status == "not_converged" and "state bounds" in sb.reason, sb.reason
+    assert nb.status == "not_converged" and "state bounds" in nb.reason, nb.reason
