@@ -13,6 +13,10 @@ wait for the action servers), ~state_wait (3 s wall: how long a request without 
 the controller's constraints/goal_time),
 ~reach_tolerance (agsim_aico.requests.REACH_TOLERANCE, 5 mm: a planned final error above it reports
 status not_reached).
+Costs are in physical units (agsim_aico.arm.reach / arm.track: H in s, path and tracking precisions per
+second and m^2, the goal precision per m^2), so T and h change the resolution, not the answer; a request
+with per_step = true uses the thesis' per-step form (arm.reach_problem / arm.tracking_problem), as the
+reproductions do.
 Bad requests get success = false, status invalid_request and a message naming the field. ``success``
 means "reached within ~reach_tolerance and every limit respected" (agsim_aico.requests.judge_plan: the
 solver's hard constraints, the velocity limit and agsim_sim.validate's static checks of the timed plan);
@@ -111,11 +115,15 @@ class AicoNode:
         err = err or e2 or e3
         if err:
             return self.refuse(resp, err)
-        rho_path = 1e-3 if req.rho_path < 0 else req.rho_path
-        rho_final = 1e3 if req.rho_final <= 0 else req.rho_final
         budget = self.time_budget if req.time_budget <= 0 else req.time_budget
-        prob = arm.reach_problem(self.robot, goal, T=T, h=h, H=H, rho_path=rho_path, rho_final=rho_final, q0=q0,
-                                 obstacles=self.obstacles)
+        if req.per_step:   # the thesis' per-step form (5.1.3), as its reproductions use
+            prob = arm.reach_problem(self.robot, goal, T=T, h=h, H=H, q0=q0, obstacles=self.obstacles,
+                                     rho_path=1e-3 if req.rho_path < 0 else req.rho_path,
+                                     rho_final=1e3 if req.rho_final <= 0 else req.rho_final)
+        else:              # physical units: T and h set the resolution, not the answer
+            prob = arm.reach(self.robot, goal, duration=T * h, h=h, H=H, q0=q0, obstacles=self.obstacles,
+                             path_weight=arm.PATH_WEIGHT if req.rho_path < 0 else req.rho_path,
+                             goal_weight=arm.GOAL_WEIGHT if req.rho_final <= 0 else req.rho_final)
         plan = planner.plan_reach(self.robot, goal, problem=prob, tolerance=self.reach_tol, time_budget=budget,
                                   obstacles=self.obstacles)
         resp.final_ee_error = float(plan.final_ee_error)
@@ -148,9 +156,11 @@ class AicoNode:
         err = err or e2 or e3
         if err:
             return self.refuse(resp, err)
-        rho = 1e4 if req.rho <= 0 else req.rho
         budget = self.time_budget if req.time_budget <= 0 else req.time_budget
-        prob = arm.tracking_problem(self.robot, ref, h=h, H=H, rho=rho, q0=q0)
+        if req.per_step:
+            prob = arm.tracking_problem(self.robot, ref, h=h, H=H, rho=1e4 if req.rho <= 0 else req.rho, q0=q0)
+        else:
+            prob = arm.track(self.robot, ref, h=h, H=H, weight=arm.TRACKING_WEIGHT if req.rho <= 0 else req.rho, q0=q0)
         res = AICO(prob, **ARM_OPTIONS, time_budget=budget).solve()
         X = res.trajectory
         P = np.array([self.robot.fk(q) for q in X])

@@ -26,6 +26,7 @@ def plan(services, exp, joint_names, start):
     req.H_diag = [] if exp.H is None else [float(v) for v in exp.H]
     req.start = [float(v) for v in start]
     req.execute = False
+    req.per_step = True   # the catalogue's weights are the thesis' per-step ones (5.1.3)
     if exp.kind == "reach":
         req.goal = Point(x=float(exp.goal[0]), y=float(exp.goal[1]), z=float(exp.goal[2]))
         req.T = int(exp.T)
