@@ -8,6 +8,9 @@ Figures, all measured in the same run:
 3. the sim node (real process, real_time_factor 0, use_sim_time, /clock, /joint_states at 50 Hz)
    with robot_state_publisher subscribed, executing trajectories; sim time read while paused
    (/sim/pause + /sim/step 0), so the measurement subscribes to nothing;
+3b. a 100 000-point goal sent to the node at real time (real_time_factor 1): the largest wall-clock gap
+   between /clock and between /joint_states messages while it is sent, checked, built and joined,
+   beside the same gaps in a window before it (the baseline), seen by a separate observer process;
 4. tracking error (max, RMS per joint) and final end-effector error of the thesis' 5 s trajectory,
    gravity on and off (the offline executor, same controller code as the node).
 A private master on a free port is started for 3 and stopped at the end (the node's output goes
@@ -220,6 +223,143 @@ def node_rtf(seconds, model, q_goal, node_args=(), rsp=False, observe_js=False, 
         time.sleep(0.5)
 
 
+def _big_goal(model, n):
+    import rospy
+    from control_msgs.msg import FollowJointTrajectoryGoal
+    from trajectory_msgs.msg import JointTrajectory as TrajMsg, JointTrajectoryPoint
+    q0 = np.asarray(model.config.named_states["thesis_start"], float)
+    t = np.linspace(1e-4, 10.0, n)
+    goal = FollowJointTrajectoryGoal()
+    goal.trajectory = TrajMsg(joint_names=list(model.config.joint_names))
+    for k in range(n):
+        q = q0.copy()
+        q[0] += 0.05 * (1.0 - np.cos(np.pi * t[k] / 10.0))
+        goal.trajectory.points.append(JointTrajectoryPoint(positions=q.tolist(), velocities=[0.0] * 9,
+                                                           time_from_start=rospy.Duration.from_sec(t[k])))
+    return goal
+
+
+def goal_gil_stall(model, n=100_000, tuned=True):
+    """In one process, without ROS: the largest gap (s) of a thread ticking every 1 ms (the physics loop's
+    stand-in) while an ``n``-point goal is deserialised (as rospy does), converted and checked/built
+    (controller.prepare), with the sim node's GC tuning (sim_node.quiet_gc) or Python's default.
+    Isolates what holds the GIL from the machine's scheduling. Returns {phase: max gap}."""
+    import gc
+    import io
+    import threading
+    from control_msgs.msg import FollowJointTrajectoryGoal
+    from agsim_sim.controller import Goal
+    from agsim_sim.sim_node import quiet_gc, trajectory_from_msg
+    buf = io.BytesIO()
+    _big_goal(model, n).serialize(buf)
+    data = buf.getvalue()
+    sim = Simulator(model=model)
+    sim.reset(model.config.named_states["thesis_start"])
+    old = gc.get_threshold()
+    if tuned:
+        quiet_gc()
+    gaps, stop = [], threading.Event()
+
+    def tick():
+        last = time.perf_counter()
+        while not stop.is_set():
+            time.sleep(0.001)
+            now = time.perf_counter()
+            gaps.append(now - last)
+            last = now
+    th = threading.Thread(target=tick, daemon=True)
+    th.start()
+    out = {}
+    try:
+        def phase(name, fn):
+            time.sleep(0.05)
+            gaps.clear()
+            r = fn()
+            time.sleep(0.01)
+            out[name] = max(gaps)
+            return r
+        msg = phase("deserialise", lambda: FollowJointTrajectoryGoal().deserialize(data))
+        traj = phase("convert", lambda: trajectory_from_msg(msg.trajectory))
+        goal = Goal([], [], 0.0, lambda *a: None)
+        phase("check+build", lambda: sim.controller.prepare(traj, goal))
+    finally:
+        stop.set()
+        th.join()
+        sim.close()
+        gc.unfreeze()
+        gc.set_threshold(*old)
+    return out
+
+
+_OBSERVER = r"""
+import json, sys, time
+import rospy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+rospy.init_node("bench_stall_observer", anonymous=True, disable_signals=True)
+arr = {"clock": [], "joint_states": []}
+rospy.Subscriber("/clock", Clock, lambda _m: arr["clock"].append(time.time()), queue_size=1000)
+rospy.Subscriber("/joint_states", JointState, lambda _m: arr["joint_states"].append(time.time()), queue_size=1000)
+time.sleep(float(sys.argv[2]))
+json.dump(arr, open(sys.argv[1], "w"))
+"""
+
+
+def goal_stall(model, n=100_000, before=4.0, after=6.0):
+    """Largest wall gaps of /clock and /joint_states (s) before and while an ``n``-point goal is sent,
+    checked and built (sim node at real time, an observer process of its own). Returns (before, during,
+    wall seconds from send to ACTIVE) with before/during dicts of topic -> max gap."""
+    import json
+    import tempfile
+    import actionlib
+    import rospy
+    from actionlib_msgs.msg import GoalStatus
+    from control_msgs.msg import FollowJointTrajectoryAction
+    script = os.path.normpath(os.path.join(os.path.dirname(__file__), "..", "..", "scripts", "sim_node"))
+    log = open(os.environ.get("AGSIM_BENCH_NODE_LOG", os.devnull), "a")
+    node = subprocess.Popen([sys.executable, script, "__name:=agsim_sim", "_real_time_factor:=1.0"],
+                            stdout=log, stderr=subprocess.STDOUT)
+    out = tempfile.NamedTemporaryFile(suffix=".json", delete=False).name
+    obs = None
+    try:
+        client = actionlib.SimpleActionClient("/arm_gantry_controller/follow_joint_trajectory",
+                                              FollowJointTrajectoryAction)
+        if not client.wait_for_server(rospy.Duration(60.0)):
+            raise RuntimeError("no action server within 60 s")
+        goal = _big_goal(model, n)
+        obs = subprocess.Popen([sys.executable, "-c", _OBSERVER, out, str(before + after + 3.0)])
+        time.sleep(3.0 + before)   # the observer connects (3 s), then the baseline window
+        w_send = time.time()
+        client.send_goal(goal)
+        while client.get_state() == GoalStatus.PENDING:
+            if time.time() - w_send > after:
+                raise RuntimeError("the goal did not become ACTIVE in time")
+            time.sleep(0.005)
+        active = time.time() - w_send
+        obs.wait(before + after + 30.0)
+        with open(out, encoding="utf-8") as f:
+            arr = {k: np.asarray(v) for k, v in json.load(f).items()}
+
+        def gap(a, lo, hi):
+            a = a[(a >= lo) & (a <= hi)]
+            return float(np.max(np.diff(a))) if len(a) > 1 else float("inf")
+        pre = {k: gap(a, w_send - before + 0.5, w_send) for k, a in arr.items()}
+        dur = {k: gap(a, w_send, w_send + active + 1.0) for k, a in arr.items()}
+        client.cancel_all_goals()
+        return pre, dur, active
+    finally:
+        for p in (obs, node):
+            if p is not None and p.poll() is None:
+                p.terminate()
+                try:
+                    p.wait(10)
+                except subprocess.TimeoutExpired:
+                    p.kill()
+        if os.path.exists(out):
+            os.unlink(out)
+        time.sleep(0.5)
+
+
 def tracking(model, q_goal, gravity):
     q0 = model.config.named_states["thesis_start"]
     t, p, v, a = min_jerk(q0, q_goal, 5.0, 26)
@@ -281,6 +421,25 @@ def main(argv=None):
                           f"{best:5.1f}; {100 * r / base:.0f}% of baseline); per CPU second of the node {cpu:5.1f} x")
                 except Exception as e:  # noqa: BLE001 - report and go on with the offline figures
                     print(f"  sim node ({label}): failed: {e}")
+            try:
+                period = 1.0 / 50.0
+                pre, dur, active = goal_stall(model)
+                print(f"  100 000-point goal at real time (ACTIVE {active:.2f} s after send; /joint_states period "
+                      f"{1e3 * period:.0f} ms): largest wall gap /joint_states {1e3 * dur['joint_states']:.0f} ms "
+                      f"({dur['joint_states'] / period:.1f} periods; before the goal {1e3 * pre['joint_states']:.0f}"
+                      f" ms), /clock {1e3 * dur['clock']:.0f} ms (before {1e3 * pre['clock']:.0f} ms)")
+            except Exception as e:  # noqa: BLE001
+                print(f"  100 000-point goal: failed: {e}")
+    tuned = {k: [] for k in ("deserialise", "convert", "check+build")}
+    default = {k: [] for k in tuned}
+    for _ in range(3):
+        for d, flag in ((default, False), (tuned, True)):
+            for k, v in goal_gil_stall(model, tuned=flag).items():
+                d[k].append(v)
+    print("  100 000-point goal, GIL held (one process, a 1 ms ticking thread; median of 3): largest gap "
+          + ", ".join(f"{k} {1e3 * np.median(tuned[k]):.0f} ms" for k in tuned)
+          + " (baseline, the same with Python's default GC: "
+          + ", ".join(f"{k} {1e3 * np.median(default[k]):.0f} ms" for k in default) + ")")
     print("  tracking, thesis 5 s trajectory (min-jerk, 26 quintic points), start -> goal (gantry 1.993 m):")
     first = None
     for gravity in (True, False):

@@ -24,7 +24,11 @@ its parameters (constraints, stop_trajectory_duration, allow_partial_joints_goal
 controller's semantics are ros_controllers' (see agsim_sim/README.md); <controller>/query_state is
 control_msgs/QueryTrajectoryState. Goals are checked and built in the callback threads; stamps are
 exact (integer nanoseconds of sim time); state and feedback sample desired at their stamp.
+A 100 000-point goal does not stall the loop: the trajectory is checked in slices (trajectory.CHUNK) and
+the cyclic garbage collector is tuned (``quiet_gc``) so that no full collection holds the GIL while rospy
+deserialises the goal's objects (measured by ``rosrun agsim_sim bench``).
 """
+import gc
 import math
 import queue
 import threading
@@ -544,6 +548,16 @@ def _own_clock():
     return False
 
 
+def quiet_gc(young=50_000):
+    """Python's cyclic GC would run full collections over the half million objects of a 100 000-point goal
+    (rospy's deserialised message, 100-250 ms holding the GIL: /clock and /joint_states stall). The start-up
+    heap is frozen (never scanned again) and the young generation collected every ``young`` allocations
+    (~5 ms each), so full collections become rare; reference counting still frees the goal's objects."""
+    gc.collect()
+    gc.freeze()
+    gc.set_threshold(young, 20, 100)
+
+
 def main():
     rospy.init_node("agsim_sim", disable_signals=False)
     try:
@@ -551,6 +565,7 @@ def main():
     except Exception as e:  # noqa: BLE001 - report the configuration error and exit
         rospy.logfatal("agsim sim: %s", e)
         raise
+    quiet_gc()
     try:
         node.run()
     finally:

@@ -337,13 +337,20 @@ def _check_joint_names(names, controller_joints, allow_partial):
                                               "(allow_partial_joints_goal is false)")
 
 
+#: points per numpy pass when a trajectory is checked and built: a 100 000-point goal is handled in slices
+#: of ~1 ms, so the GIL is free between them and the physics loop (another thread) keeps its period
+CHUNK = 4096
+
+
 def _matrix(points, attr, n, names, optional):
     """(m, n) array of one field of every point (rows of NaN where an optional field is empty)."""
     rows = [getattr(p, attr) for p in points]
     lens = set(map(len, (r for r in rows if r is not None)))
     if None not in rows and lens == {n}:       # the common case: every point complete, one array op
         try:
-            a = np.array(rows, dtype=float)
+            a = np.empty((len(rows), n))
+            for i in range(0, len(rows), CHUNK):   # in slices: other threads run in between
+                a[i:i + CHUNK] = rows[i:i + CHUNK]
         except (TypeError, ValueError):
             raise TrajectoryError(INVALID_GOAL, f"points[].{attr} is not numeric") from None
         bad = ~np.isfinite(a)
@@ -453,10 +460,19 @@ def _rows_given(a, given):
 
 def _segment_coefs(times, pos, vel, acc, given=None):
     """Coefficients of the segments between consecutive points; each segment is linear, cubic or quintic
-    by what both of its points give (velocities; velocities and accelerations), as QuinticSplineSegment."""
+    by what both of its points give (velocities; velocities and accelerations), as QuinticSplineSegment.
+    Long trajectories are done in slices of CHUNK segments."""
     n = pos.shape[1]
     if times.size < 2:
         return np.zeros((0, n, 6))
+    m = times.size - 1
+    if m > CHUNK:
+        out = np.empty((m, n, 6))
+        for i in range(0, m, CHUNK):
+            j = min(m, i + CHUNK) + 1
+            out[i:j - 1] = _segment_coefs(times[i:j], pos[i:j], None if vel is None else vel[i:j],
+                                          None if acc is None else acc[i:j], given)
+        return out
     given = np.ones(n, dtype=bool) if given is None else given
     T, p0, p1 = np.diff(times), pos[:-1], pos[1:]
     out = _coefs(T, p0, p1)

@@ -204,3 +204,26 @@ def test_large_trajectory_is_checked_and_joined_exactly():
     assert dropped == 0 and end == pytest.approx(100.0) and len(traj) == m
     for k in (1, 777, 54321, m - 1):
         np.testing.assert_allclose(traj.sample(times[k])[0], P[k], atol=1e-9)
+
+
+def test_sliced_checking_equals_one_pass(monkeypatch):
+    """Long trajectories are converted and their segments built in slices of tj.CHUNK points (so the
+    physics thread runs in between): the result equals one pass, across slice borders and mixed segment
+    kinds (linear, cubic, quintic: some points give no velocities or accelerations)."""
+    rng = np.random.default_rng(3)
+    m = 50
+    times = np.cumsum(rng.uniform(0.05, 0.2, m))
+    pts = []
+    for k in range(m):
+        kind = k % 3
+        pts.append(TrajectoryPoint(float(times[k]), list(rng.uniform(-0.5, 0.5, 2)),
+                                   None if kind == 0 else list(rng.uniform(-0.5, 0.5, 2)),
+                                   None if kind < 2 else list(rng.uniform(-0.5, 0.5, 2))))
+    traj = JointTrajectory(NAMES, pts)
+    monkeypatch.setattr(tj, "CHUNK", 10 ** 9)
+    one = tj.validate(traj, NAMES, LIM)
+    monkeypatch.setattr(tj, "CHUNK", 7)
+    sliced = tj.validate(traj, NAMES, LIM)
+    np.testing.assert_array_equal(sliced.coefs, one.coefs)
+    np.testing.assert_array_equal(sliced.pos, one.pos)
+    np.testing.assert_array_equal(np.nan_to_num(sliced.vel, nan=9.0), np.nan_to_num(one.vel, nan=9.0))
