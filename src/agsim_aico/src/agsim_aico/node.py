@@ -88,6 +88,15 @@ class AicoNode:
                           "pass start explicitly")
         return np.clip(q, self.robot.lower, self.robot.upper), None
 
+    def start_and_H(self, req, err):
+        """The request's start and control weights once its own fields passed (``err`` None):
+        (q0, H, None), else (None, None, the first reason)."""
+        if err:
+            return None, None, err
+        q0, err = self.start_state(req.start)
+        H, e = (None, None) if err else self.H(req.H_diag)
+        return q0, H, err or e
+
     def H(self, H_diag):
         if not len(H_diag):
             return None, None
@@ -110,9 +119,7 @@ class AicoNode:
             far = workspace_distance(self.robot, goal)
             if far > 0:
                 err = f"goal: unreachable, {far:.2f} m beyond the arm's reach from any gantry position"
-        q0, e2 = self.start_state(req.start) if err is None else (None, None)
-        H, e3 = self.H(req.H_diag) if err is None and e2 is None else (None, None)
-        err = err or e2 or e3
+        q0, H, err = self.start_and_H(req, err)
         if err:
             return self.refuse(resp, err)
         budget = self.time_budget if req.time_budget <= 0 else req.time_budget
@@ -151,9 +158,7 @@ class AicoNode:
             far = max(workspace_distance(self.robot, p) for p in ref)
             if far > 0:
                 err = f"reference: unreachable, a point lies {far:.2f} m beyond the arm's reach"
-        q0, e2 = self.start_state(req.start) if err is None else (None, None)
-        H, e3 = self.H(req.H_diag) if err is None and e2 is None else (None, None)
-        err = err or e2 or e3
+        q0, H, err = self.start_and_H(req, err)
         if err:
             return self.refuse(resp, err)
         budget = self.time_budget if req.time_budget <= 0 else req.time_budget
