@@ -107,9 +107,9 @@ class TestBadInput(unittest.TestCase):
         for _, goal, _, _ in cases:
             self.cmd.publish(goal.trajectory)
             time.sleep(0.05)    # wall time: the sim may run many times faster
-        deadline = rospy.Time.now() + rospy.Duration(5.0)
-        while len(self.errors) < len(cases) and rospy.Time.now() < deadline:
-            rospy.sleep(0.1)
+        deadline = time.monotonic() + 10.0   # wall clock: /rosout trails a simulation that runs fast
+        while len(self.errors) < len(cases) and time.monotonic() < deadline:
+            time.sleep(0.05)
         refusals = [e for e in self.errors if "command refused" in e]
         self.assertEqual(len(refusals), len(cases), "\n".join(self.errors))
         for (name, _, _, words), msg in zip(cases, refusals):
@@ -119,9 +119,9 @@ class TestBadInput(unittest.TestCase):
         q1 = u.START.copy()
         q1[0] = 0.6
         self.cmd.publish(u.min_jerk_msg(u.START, q1, 1.0, 11))
-        deadline = rospy.Time.now() + rospy.Duration(10.0)     # sim time: the command may arrive late under load
-        while abs(self.sim.q()[0] - 0.6) >= 0.002 and rospy.Time.now() < deadline:
-            rospy.sleep(0.1)
+        deadline = time.monotonic() + 30.0     # wall clock: the command may arrive late (load, a fast sim)
+        while abs(self.sim.q()[0] - 0.6) >= 0.002 and time.monotonic() < deadline:
+            time.sleep(0.05)
         self.assertLess(abs(self.sim.q()[0] - 0.6), 0.002)
         self.valid_goal_executes()
 

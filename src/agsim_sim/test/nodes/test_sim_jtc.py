@@ -101,17 +101,24 @@ class TestJTC(unittest.TestCase):
             rospy.sleep(0.02)
         return False
 
+    @staticmethod
+    def waiting(timeout, wall_min=5.0):
+        """A wait's condition: ``timeout`` of sim time and at least ``wall_min`` wall seconds have passed (a
+        command may arrive late in wall time while the simulation runs many times faster than it)."""
+        deadline, wall = rospy.Time.now() + rospy.Duration(timeout), time.monotonic() + wall_min
+        return lambda: rospy.Time.now() < deadline or time.monotonic() < wall
+
     def wait_until_moving(self, joint=X, timeout=10.0):
         q0 = self.sim.q()[joint]
-        deadline = rospy.Time.now() + rospy.Duration(timeout)
-        while abs(self.sim.q()[joint] - q0) < 0.002 and rospy.Time.now() < deadline:
+        more = self.waiting(timeout)
+        while abs(self.sim.q()[joint] - q0) < 0.002 and more():
             rospy.sleep(0.01)
         self.assertGreater(abs(self.sim.q()[joint] - q0), 0.002, "the trajectory did not start")
 
     def assert_reached(self, point, what="", timeout=15.0):
         """The robot gets (and is) within POS_EPS of ``point`` (waits in sim time: commands may arrive late)."""
-        deadline = rospy.Time.now() + rospy.Duration(timeout)
-        while (np.abs(self.sim.q() - np.asarray(point.positions)) >= POS_EPS).any() and rospy.Time.now() < deadline:
+        more = self.waiting(timeout)
+        while (np.abs(self.sim.q() - np.asarray(point.positions)) >= POS_EPS).any() and more():
             rospy.sleep(0.05)
         err = np.abs(self.sim.q() - np.asarray(point.positions))
         self.assertTrue((err < POS_EPS).all(), f"{what}: error {np.round(err, 4)}")
@@ -543,8 +550,8 @@ class TestJTC(unittest.TestCase):
         np.testing.assert_allclose(np.asarray(s.desired.positions)[others], q[others], atol=1e-3)
         t.points[0].positions = [u.START[E]]
         self.publish(t)
-        deadline = rospy.Time.now() + rospy.Duration(15.0)     # the command may arrive late under load
-        while abs(self.sim.q()[E] - u.START[E]) >= 0.02 and rospy.Time.now() < deadline:
+        more = self.waiting(15.0)     # the command may arrive late under load
+        while abs(self.sim.q()[E] - u.START[E]) >= 0.02 and more():
             rospy.sleep(0.1)
         self.assertLess(abs(self.sim.q()[E] - u.START[E]), 0.02)
 

@@ -96,7 +96,9 @@ class TestSimTrajectory(unittest.TestCase):
         del self.contacts[:]
         g = u.goal_msg(u.min_jerk_msg(above, into, 3.0, 16), path_tol={j: -1.0 for j in u.NAMES}, goal_time=0.5)
         state, res = self.sim.run(g)
-        rospy.sleep(0.2)
+        deadline = time.monotonic() + 5.0   # wall clock: /sim/contacts may trail a fast simulation
+        while not self.contacts and time.monotonic() < deadline:
+            time.sleep(0.05)
         self.assertTrue(self.contacts, res.error_string)
         self.assertTrue(any(c.link_b == "tank" for c in self.contacts), "no contact with the tank published")
         self.sim.reset(u.START)
