@@ -95,11 +95,18 @@ def failed_row(job, status, message):
 
 
 def local_cluster(n_workers=None, quiet=True):
-    """LocalCluster with one single-threaded worker process per core (the nanny pins BLAS to 1 thread)."""
+    """LocalCluster with one single-threaded worker process per core (the nanny pins BLAS to 1 thread).
+
+    The workers' statistical profiler (a stack sample of every thread each 10 ms, under the GIL) is off:
+    for second-long CPU-bound jobs it is pure overhead (set AGSIM_SWEEP_PROFILE=1 to keep it for the
+    dashboard's profile page)."""
+    import dask
     from distributed import LocalCluster
+    profile = os.environ.get("AGSIM_SWEEP_PROFILE", "0") not in ("", "0")
     # ":0": a free port for the scheduler's HTTP server (the dashboard too, where bokeh is installed)
-    return LocalCluster(n_workers=n_workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                        dashboard_address=":0", silence_logs=logging.ERROR if quiet else logging.WARNING)
+    with dask.config.set({"distributed.worker.profile.enabled": profile}):   # the nannies pass it to the workers
+        return LocalCluster(n_workers=n_workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                            dashboard_address=":0", silence_logs=logging.ERROR if quiet else logging.WARNING)
 
 
 def run_sweep(spec, client=None, scheduler=None, n_workers=None, serial=False, fresh=False, retry_failed=False,
