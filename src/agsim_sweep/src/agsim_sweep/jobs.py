@@ -61,15 +61,27 @@ def _H(model, H):
 
 
 def plan_aico(model, goal, start, opts):
-    """AICO reach plan (Sec. 5.1.3 a) retimed within the position/velocity/acceleration limits: (res, t, X, V, A)."""
+    """AICO reach plan (Sec. 5.1.3 a) retimed within the position/velocity/acceleration limits: (res, t, X, V, A).
+
+    ``opts["method"]``: ``plan_reach`` (agsim_aico.planner.plan_reach, aico_node's reach: restarts from IK
+    seeds when the cold solve misses; ``res.sweeps`` and ``res.solve_time`` then sum every attempt) or
+    ``single`` (default: one cold solve)."""
+    import dataclasses
     from agsim_aico import arm
     from agsim_aico.experiments.definitions import ARM_OPTIONS
     from agsim_aico.solver import AICO
     from agsim_aico.timing import retime_for_robot
-    prob = arm.reach_problem(model, np.asarray(goal, float), T=int(opts["T"]), h=float(opts["h"]),
+    goal = np.asarray(goal, float)
+    prob = arm.reach_problem(model, goal, T=int(opts["T"]), h=float(opts["h"]),
                              H=_H(model, opts["H"]), rho_path=float(opts["rho_path"]),
                              rho_final=float(opts["rho_final"]), q0=np.asarray(start, float))
-    res = AICO(prob, **{**ARM_OPTIONS, "max_sweeps": int(opts.get("max_sweeps", 50))}).solve()
+    solver = {**ARM_OPTIONS, "max_sweeps": int(opts.get("max_sweeps", 50))}
+    if opts.get("method", "single") == "plan_reach":
+        from agsim_aico.planner import plan_reach
+        plan = plan_reach(model, goal, problem=prob, validate=False, **solver)
+        res = dataclasses.replace(plan.result, sweeps=plan.sweeps, solve_time=plan.solve_time)
+        return res, plan.times, plan.positions, plan.velocities, plan.accelerations
+    res = AICO(prob, **solver).solve()
     X = np.asarray(res.trajectory, float)
     t, V, A = retime_for_robot(model, X, float(opts["h"]))
     return res, t, X, V, A

@@ -277,7 +277,7 @@ pre{{background:#f4f4f4;padding:.6em;font-size:12px}}</style></head><body>
     return path
 
 
-def small_workspace_map(path, n=(4, 2, 3), z=(WATER_Z, 1.6), x=(0.6, 3.4), y=(-2.5, -1.6), T=30, h=0.1,
+def small_workspace_map(path, n=(4, 2, 3), z=(WATER_Z, 1.6), x=(0.6, 3.4), y=(-2.5, -1.6), T=100, h=0.1,
                         serial=True, out_dir=None, progress=False):
     """Run a small workspace map (default 24 goals over the tank, z down to 1.15 m) and draw it to
     ``path``: for a report (agsim_bringup's demo). Returns the SweepResult."""

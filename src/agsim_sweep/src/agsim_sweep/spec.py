@@ -183,12 +183,23 @@ def _start(v, path):
     return [_num({"v": x}, "v", path) for x in v]
 
 
+METHODS = ("plan_reach", "single")
+
+
 def _aico(d, path, grid=False):
-    """AICO options: T (steps), h (s), H (scalar: H = s I, or 9 diagonal entries), rho_path, rho_final,
-    max_sweeps. With ``grid`` each is a list of values."""
-    _unknown(d, ("T", "h", "H", "rho_path", "rho_final", "max_sweeps"), path)
-    base = {"T": 100, "h": 0.1, "H": 1.0, "rho_path": 1e-3, "rho_final": 1e3, "max_sweeps": 50}
-    out = {}
+    """AICO options: T (steps), h (s), H (scalar: H = s I, or 9 diagonal entries), rho_path, rho_final
+    (the thesis' per-step form, 5.1.3), max_sweeps. With ``grid`` (parameter_sweep) each is a list of values
+    and every combination is one cold solve. Otherwise also ``method``: ``plan_reach`` (default; what
+    aico_node answers a reach with: agsim_aico.planner.plan_reach, IK-seed restarts when the cold solve
+    misses, rho_final default 1e5 = agsim_aico.arm.GOAL_WEIGHT) or ``single`` (one cold solve, rho_final
+    default 1e3 as the thesis)."""
+    _unknown(d, ("T", "h", "H", "rho_path", "rho_final", "max_sweeps") + (() if grid else ("method",)), path)
+    method = "single" if grid else d.get("method", "plan_reach")
+    if method not in METHODS:
+        raise SpecError(f"{path}.method", f"unknown method {method!r} (known: {', '.join(METHODS)})")
+    base = {"T": 100, "h": 0.1, "H": 1.0, "rho_path": 1e-3, "rho_final": 1e5 if method == "plan_reach" else 1e3,
+            "max_sweeps": 50}
+    out = {} if grid else {"method": method}
     for k, dv in base.items():
         vals = d.get(k, [dv] if grid else dv)
         if grid and not isinstance(vals, list):

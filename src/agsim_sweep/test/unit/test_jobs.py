@@ -21,6 +21,22 @@ def test_a_workspace_job_gives_the_same_row_twice(tmp_path):
     assert abs(a["reach_error"] - a["plan_error"]) < 0.005
 
 
+def test_plan_reach_method_reaches_what_one_cold_solve_misses():
+    """A goal below the rim that one cold solve misses (joint_s blocked on its limit, see agsim_aico's
+    test_planner): the default method (aico_node's plan_reach) ends within 5 mm, ``single`` does not."""
+    from agsim_aico import population
+    model = J.robot()
+    goals, _ = population.goals(model, 11, 6, box=population.BOX_DEEP, z_below=(population.TANK_RIM_Z, 1.0))
+    g = goals[5]
+    errors = {}
+    for method in ("plan_reach", "single"):
+        sp = S.check({"kind": "workspace_map", "goals": {"points": [g.tolist()]}, "aico": {"method": method}})
+        res, t, X, V, A = J.plan_aico(model, g, sp.jobs[0].params["start"], sp.jobs[0].params["aico"])
+        errors[method] = float(np.linalg.norm(model.fk(X[-1]) - g))
+        assert np.all(np.diff(t) > 0) and len(t) == len(X)
+    assert errors["plan_reach"] < 0.005 < errors["single"], errors
+
+
 def test_monte_carlo_runs_are_pure_and_perturbations_change_them(tmp_path, plan_file):
     def spec(pert, runs=2):
         return S.check({"kind": "monte_carlo", "plan": plan_file, "runs": runs, "seed": 5, "perturb": pert,

@@ -28,6 +28,7 @@ def refused(data, field, tmp_path, **kw):
     ({"aico": {"rho_final": -1}}, "aico.rho_final", "> 0"),
     ({"aico": {"H": [1, 2]}}, "aico.H", "9 diagonal"),
     ({"aico": {"gamma": 1}}, "aico.gamma", "unknown field"),
+    ({"aico": {"method": "fddp"}}, "aico.method", "unknown method"),
     ({"goals": {"grid": {"x": [1.0, 3.0, 3], "y": [-2.4, -1.7, 2], "z": [0.1, 1.6, 2]}}}, "goals.grid.z.min", ">="),
     ({"goals": {"grid": {"x": [1.0, 3.0, 0], "y": [-2.4, -1.7, 2], "z": [1.15, 1.6, 2]}}}, "goals.grid.x.count", ">="),
     ({"goals": {"box": {"lo": [1, -2, 1.2], "hi": [0, -1, 1.5], "count": 5}}}, "goals.box.hi", "< lo"),
