@@ -238,11 +238,30 @@ def closed_loop(sim, rh, t_end, disturb=None, record_dt=0.01):
 
 
 def feedback_law_loop(sim, prob, res, t_end, disturb=None, record_dt=0.01):
-    """Constrained AICO's u_t = o_t + O_t x_t (agsim_aico.control) closed loop: every h the measured q
-    gives u, and the controller is sent the next waypoint q + h u (with velocity u); after T, it holds."""
+    """Constrained AICO's u_t = o_t + O_t x_t (agsim_aico.control) closed loop in the simulator, every h s.
+
+    The law's model is the planner's, x_{t+1} = x_t + h u_t with x the arm's configuration (its tasks are
+    on fk(x)); O_t is the LQ gain of the linearised plan (the sensitivity of the optimal control to the
+    state, tested against finite differences of the exact optimum). In the simulator u is realised
+    through the controller's reference r, r_{t+1} = r_t + h u_t, and the PD-held arm sits at
+    q = r - d (d = q_des - q, the tracking error; K_p^-1 J^T F under a constant wrench F). So
+    q_{t+1} - q_t = h u_t - (d_{t+1} - d_t): the kinematic model holds for the MEASURED q whenever d is
+    steady, and a change of d (a push) is a perturbation of the state that u = o + O q answers. Hence x
+    is the measured q and u is integrated on the reference. (Sending q + h u instead, r_{t+1} = r_t + h u_t
+    - d_t, subtracts the deflection from the reference every step: a drift the law balances only with a
+    position error of about d / (h |O|), 105 mm under 20 N to the end, worse than open loop's 28 mm.)
+
+    Each step sends the new waypoint r_{t+1} and the nominal plan's remaining points offset by
+    r_{t+1} - x_{t+1} (the JTC's spline sees what comes next, as with the open-loop plan; a lone waypoint
+    adds about 1 mm of start lag), replacing the running trajectory; u is clipped to the law's bounds
+    and r to the joint limits; after T the last reference holds (the law has no terms past T).
+    Limits: the law tracks the nominal plan, so it inherits the plan's own terminal error (case (c)'s
+    thesis-weight plan ends 12 mm from its goal), and it does not answer what changes after T."""
     law = feedback_law(prob, res)
-    h, T = prob.model.h, len(law.o)
-    k = {"t": 0}
+    m = prob.model
+    h, T = m.h, len(law.o)
+    X = res.trajectory
+    k = {"t": 0, "r": np.asarray(prob.x0, float).copy()}
     t0 = sim.t
 
     def every():
@@ -250,10 +269,12 @@ def feedback_law_loop(sim, prob, res, t_end, disturb=None, record_dt=0.01):
         if i >= T:
             return
         u = law(i, sim.q)
-        q1 = np.clip(sim.q + h * u, prob.model.lower, prob.model.upper)
-        v = np.zeros_like(u) if i == T - 1 else u
-        _send(sim, [t0 + h * (i + 1)], [q1], [v], sim.t)
-        k["t"] = i + 1
+        r1 = m.clamp(k["r"] + h * u)
+        P = m.clamp(np.vstack([k["r"], r1, X[i + 2:] + (r1 - X[i + 1])]))
+        V = np.gradient(P, h, axis=0)
+        V[-1] = 0.0
+        _send(sim, t0 + h * np.arange(i + 1, T + 1), P[1:], V[1:], sim.t)
+        k["t"], k["r"] = i + 1, r1
     return _execute(sim, t_end, disturb, record_dt, every, period=h)
 
 

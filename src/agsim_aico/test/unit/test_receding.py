@@ -14,7 +14,7 @@ PUSH = [0.0, 0.0, -20.0]
 
 @pytest.fixture(scope="module")
 def runs():
-    return rc.compare(ROBOT, PUSH, columns=("open", "rh"))
+    return rc.compare(ROBOT, PUSH)
 
 
 def test_open_loop_is_pushed_off(runs):
@@ -26,6 +26,15 @@ def test_receding_horizon_ends_within_tolerance(runs):
     assert rh.final_error <= 0.005, rh.final_error
     assert rh.cycles["cycles"] >= 100       # 10 Hz over 12 s
     assert rh.contacts == 0
+
+
+def test_feedback_law_answers_a_sustained_push(runs):
+    """u = o + O q on the measured q, integrated on the reference: the push is a state perturbation the
+    law's gain removes by the goal time (the form that sends q + h u ended 105 mm off, worse than open loop)."""
+    law, op = runs["law"], runs["open"]
+    assert law.final_error <= 0.005, law.final_error
+    assert law.max_deviation < op.max_deviation, (law.max_deviation, op.max_deviation)
+    assert law.contacts == 0
 
 
 def test_without_correction_the_offset_stays():
