@@ -1,19 +1,25 @@
 """Receding-horizon AICO (ROS-free): replan from the measured state at a rate, so the plan answers.
 
-Every cycle (``rate``, 10 Hz default) ``RecedingHorizon.plan(t, q)``:
+Every cycle (``rate``, 10 Hz default) ``RecedingHorizon.plan(t, q, reference)``:
 - disturbance estimate (from the TRACKING ERROR): ``observe`` low-pass filters the controller's joint
   error d = q_des - q (time constant ``filter_tau``); under a constant external wrench the PD-held
   arm settles at d = K_p^-1 J^T F, so d is the joint deflection the disturbance causes;
-- the plan starts at x0 = q + d (the reference that holds the measured pose against the disturbance)
-  and its GOAL IS CORRECTED by the predicted deflection of the tool, goal' = goal + fk(q + d) - fk(q):
-  a kinematic plan that ends at goal' leaves the pushed tool at the goal (a steady offset the plan
-  itself cannot see; the correction acts like an integral term);
-- the horizon shrinks to the goal time: T = max(min_steps, round((goal_time - t) / h)) steps of h;
-- warm start from the previous plan shifted to the new start time (sampled at t + k h, held at its end);
-- a solve slower than ``deadline`` (default 1 / rate) is discarded and counted (the last plan keeps
-  running): in a live node the cycle never blocks the controller.
-Each cycle reports solve time, sweeps, horizon, the predicted terminal error of the plan (to goal')
-and the correction. ``closed_loop`` runs it against ``agsim_sim.sim.Simulator`` with JTC replacement
+- the plan starts at x0 = the controller's desired position at t (``reference``; without one, q + d):
+  the running reference continues without a jump (JTC replacement from the plan's start time), so
+  without a disturbance every cycle re-solves the tail of its own plan (Bellman) and the executed path
+  is the nominal's; its GOAL IS CORRECTED by the predicted deflection of the tool,
+  goal' = goal + fk(x0) - fk(x0 - d): a kinematic plan that ends at goal' leaves the pushed tool at the
+  goal (a steady offset the plan itself cannot see; the correction acts like an integral term);
+- the horizon shrinks to the goal time: T = max(min_steps, round((goal_time - t) / h)) steps of h, the
+  problem being the last T steps of the full-horizon one (``problem``: built once, objects reused);
+- warm start from the previous plan shifted to the new start time (sampled at t + k h, held at its end),
+  then one AICO sweep (``sweeps``; a real-time iteration) within a time budget of ``budget`` x the
+  deadline; a cold first cycle solves to convergence;
+- a cycle slower than ``deadline`` (default 1 / rate, the whole cycle) is not sent and is counted (the
+  last plan keeps running; its result still warm-starts the next cycle): in a live node the cycle never
+  blocks the controller.
+Each cycle reports solve and cycle time, sweeps, horizon, the predicted terminal error of the plan (to
+goal') and the correction. ``closed_loop`` runs it against ``agsim_sim.sim.Simulator`` with JTC replacement
 semantics; ``open_loop`` and ``feedback_law_loop`` (constrained AICO's u = o + O x, ``control``) are
 the baselines on the same run.
 """
@@ -28,6 +34,12 @@ from agsim_aico.control import feedback_law
 from agsim_aico.solver import AICO
 
 OPTIONS = dict(alpha=0.8, cost_tol=1e-4, x_tol=1e-3)   # the thesis reproductions' ARM_OPTIONS
+#: a warm cycle (from the shifted last plan) makes ``sweeps`` AICO sweeps (default 1), as a real-time
+#: iteration does: the next cycle iterates on from the measured state (more sweeps per cycle change the
+#: bench's final errors and deviations by < 0.1 mm and cost a sweep each); its solver has a time budget
+#: of ``budget`` x the deadline, so a slow sweep returns the best trajectory so far (never worse than the
+#: warm start) instead of missing the deadline. A cold cycle (no plan yet) solves to convergence.
+WARM_OPTIONS = dict(min_sweeps=1)
 
 
 @dataclass
@@ -40,6 +52,7 @@ class Cycle:
     correction: np.ndarray       # m, goal' - goal
     missed: bool = False
     converged: bool = True
+    cycle_time: float = float("nan")   # s, the whole cycle (problem, warm start, solve, plan), judged by the deadline
 
 
 @dataclass
@@ -54,13 +67,16 @@ class RecedingHorizon:
     """Receding-horizon reach to ``goal`` (m, world) at ``goal_time`` (s) for an agsim_description model."""
 
     def __init__(self, robot, goal, goal_time=10.0, h=0.1, rate=10.0, deadline=None, min_steps=2,
-                 filter_tau=0.3, correct=True, backend="auto", **options):
+                 filter_tau=0.3, correct=True, backend="auto", sweeps=1, budget=0.8, **options):
         self.robot, self.goal, self.goal_time, self.h = robot, np.asarray(goal, float), float(goal_time), float(h)
         self.rate = float(rate)
         self.deadline = 1.0 / self.rate if deadline is None else float(deadline)
         self.min_steps, self.filter_tau, self.correct = int(min_steps), float(filter_tau), bool(correct)
         self.options = {**OPTIONS, "backend": backend, **options}
+        self.warm_options = {**self.options, **WARM_OPTIONS, **({} if sweeps is None else {"max_sweeps": int(sweeps)})}
+        self.budget = None if "time_budget" in options else float(budget)
         self.estimate = np.zeros(robot.n)
+        self._template = None       # the full-horizon problem (``problem``)
         self.prev = None            # (t0, X) of the last accepted plan
         self.cycles: List[Cycle] = []
 
@@ -86,41 +102,70 @@ class RecedingHorizon:
         init[0] = x0
         return init
 
-    def plan(self, t, q):
-        """Replan at time ``t`` from measured ``q``; returns (Cycle, Plan or None: keep the last one)."""
+    def problem(self, T, x0, goal):
+        """The reach problem of one cycle: the last T steps of the full-horizon problem (built once, its
+        model and task objects reused: a receding horizon keeps the tail of the original problem, so the
+        time-indexed precisions line up with the goal time), from ``x0``, with the EE target ``goal``."""
+        from agsim_aico.problem import Problem, Term
+        tpl = self._template
+        if tpl is None:
+            T0 = max(self.min_steps, int(round(self.goal_time / self.h)))
+            tpl = self._template = arm.reach_problem(self.robot, self.goal, T=T0, h=self.h, q0=x0)
+        if T > tpl.T:
+            return arm.reach_problem(self.robot, goal, T=T, h=self.h, q0=x0)
+        k = tpl.T - T
+        terms = [Term(m.task, np.tile(goal, (T + 1, 1)) if m.task.name == "ee_position" else m.target[k:],
+                      m.precision[k:]) for m in tpl.terms]
+        return Problem(tpl.model, x0, T, terms, list(tpl.constraints))
+
+    def plan(self, t, q, reference=None):
+        """Replan at time ``t`` from measured ``q`` (and ``reference``, the controller's desired position at
+        ``t``: the plan starts there, so the running reference continues without a jump; without it, at
+        q + estimate). Returns (Cycle, Plan or None: keep the last one)."""
+        w0 = time.perf_counter()
         r = self.robot
         q = np.asarray(q, float)
-        xd = q + self.estimate             # may lie past a limit the disturbance pushes a joint against
+        if reference is not None:
+            xd = np.asarray(reference, float)
+            q = xd - self.estimate
+        else:
+            xd = q + self.estimate             # may lie past a limit the disturbance pushes a joint against
         x0 = np.clip(xd, r.lower, r.upper)
         corr = (np.asarray(r.fk(xd)) - np.asarray(r.fk(q))) if self.correct else np.zeros(3)
         goal = self.goal + corr
         T = max(self.min_steps, int(round((self.goal_time - t) / self.h)))
-        prob = arm.reach_problem(r, goal, T=T, h=self.h, q0=x0)
+        prob = self.problem(T, x0, goal)
         init = self._init(t, T, x0)
         w = time.perf_counter()
-        res = AICO(prob, **self.options).solve(init)
+        opts = self.options if init is None else self.warm_options
+        if init is not None and self.budget is not None and np.isfinite(self.deadline):
+            opts = {**opts, "time_budget": self.budget * self.deadline}
+        res = AICO(prob, **opts).solve(init)
         dt = time.perf_counter() - w
         X = res.trajectory
         pred = float(np.linalg.norm(np.asarray(r.fk(X[-1])) - goal))
-        missed = dt > self.deadline
-        c = Cycle(t, T, dt, res.sweeps, pred, corr, missed, res.converged)
-        self.cycles.append(c)
-        if missed:
-            return c, None
-        self.prev = (t, X)
         V = np.gradient(X, self.h, axis=0)
         V[-1] = 0.0
-        return c, Plan(t + self.h * np.arange(1, T + 1), X[1:], V[1:])
+        plan = Plan(t + self.h * np.arange(1, T + 1), X[1:], V[1:])
+        ct = time.perf_counter() - w0
+        missed = ct > self.deadline
+        c = Cycle(t, T, dt, res.sweeps, pred, corr, missed, res.converged, ct)
+        self.cycles.append(c)
+        self.prev = (t, X)          # a late plan is not sent, but it still warm-starts the next cycle
+        return c, (None if missed else plan)
 
     def report(self):
         """Cycle statistics: count, missed, solve time median / p95 / max (s), sweeps median."""
         if not self.cycles:
             return {"cycles": 0}
         st = np.array([c.solve_time for c in self.cycles])
+        ct = np.array([c.cycle_time for c in self.cycles])
         return {"cycles": len(self.cycles), "missed": sum(c.missed for c in self.cycles),
                 "solve_median": float(np.median(st)), "solve_p95": float(np.percentile(st, 95)),
                 "solve_max": float(st.max()), "sweeps_median": float(np.median([c.sweeps for c in self.cycles])),
-                "predicted_error_last": self.cycles[-1].predicted_error}
+                "predicted_error_last": self.cycles[-1].predicted_error,
+                "cycle_median": float(np.median(ct)), "cycle_p95": float(np.percentile(ct, 95)),
+                "cycle_max": float(ct.max())}
 
 
 # ---------------------------------------------------------------------------------------------- runs
@@ -219,15 +264,18 @@ def _execute(sim, t_end, disturb, record_dt, every, period=None, after=None):
     return log
 
 
-def closed_loop(sim, rh, t_end, disturb=None, record_dt=0.01):
+def closed_loop(sim, rh, t_end, disturb=None, record_dt=0.01, reference=True):
     """Run ``rh`` (RecedingHorizon) against ``sim``: each cycle plans from the measured state and sends the
-    plan to the controller (replacing the running one from its start time). The simulation waits for
-    the solve (a missed deadline keeps the last plan, as a live node would)."""
+    plan to the controller (replacing the running one from its start time). ``reference``: the plan
+    starts at the controller's desired position at the cycle's time (else at q + estimate, which jumps
+    by the unfiltered part of the tracking error every cycle: 28.7 mm deviation from the nominal without
+    a push, against 16.6 mm). The simulation waits for the solve (a missed deadline keeps the last
+    plan, as a live node would)."""
     period = 1.0 / rh.rate
     state = {"last": sim.t}
 
     def cycle():
-        _, plan = rh.plan(sim.t, sim.q)
+        _, plan = rh.plan(sim.t, sim.q, sim.controller.desired(sim.t)[0] if reference else None)
         if plan is not None:
             _send(sim, plan.times, plan.positions, plan.velocities, sim.t)
 

@@ -1,7 +1,8 @@
 """receding_node: receding-horizon AICO streaming to the controller's command topic (agsim_aico.receding).
 
 Subscribes ~goal (geometry_msgs/PointStamped, world; the reach ends ~duration s after it arrives),
-/joint_states (the measured state) and /<controller>/state (its error, the disturbance estimate). At
+/joint_states (the measured state) and /<controller>/state (its error, the disturbance estimate, and its
+desired position, where each plan starts, so the running reference continues without a jump). At
 ~rate Hz (10, sim time) it replans and publishes trajectory_msgs/JointTrajectory on /<controller>/command
 (JTC replacement semantics: stamped with the measured state's time, the new plan replaces the old from
 there). A solve slower than its deadline (1 / rate, wall) is counted and the last plan keeps running. It
@@ -40,7 +41,7 @@ class RecedingNode:
             raise ValueError("~rate, ~duration and ~tolerance must be > 0")
         ns = rospy.get_param("~controller_namespace", "arm_gantry_controller").strip("/")
         self.lock = threading.Lock()
-        self.q = self.error = self.last_state = None
+        self.q = self.error = self.last_state = self.desired = None
         self.goal = None
         self.pub = rospy.Publisher(f"/{ns}/command", JointTrajectory, queue_size=1)
         rospy.Subscriber("/joint_states", JointState, self.on_js, queue_size=1)
@@ -60,6 +61,8 @@ class RecedingNode:
             if self.rh is not None and self.last_state is not None and e.size == len(self.names):
                 self.rh.observe(e, max(0.0, t - self.last_state))
             self.last_state = t
+            d = np.array(m.desired.positions)
+            self.desired = (t, d) if d.size == len(self.names) and list(m.joint_names) == self.names else None
 
     rh = None
 
@@ -78,7 +81,7 @@ class RecedingNode:
         with self.lock:
             if self.rh is None or self.q is None:
                 return
-            rh, t0, (stamp, q) = self.rh, self.t0, self.q
+            rh, t0, (stamp, q), ref = self.rh, self.t0, self.q, self.desired
         t = stamp - t0
         err = float(np.linalg.norm(self.robot.fk(q) - self.goal))
         if err > self.tolerance or t < self.duration:
@@ -95,7 +98,14 @@ class RecedingNode:
             with self.lock:
                 self.rh = None
             return
-        c, plan = rh.plan(t, q)
+        # plan from the controller's desired state at its own stamp (the state topic's rate is lower); a
+        # stale one (before the goal, or older than a cycle) is not used: then from q + the estimate
+        if ref is not None and t0 <= ref[0] and stamp - ref[0] <= 1.0 / self.rate:
+            stamp, ref = ref
+            t = stamp - t0
+        else:
+            ref = None
+        c, plan = rh.plan(t, q, ref)
         rospy.loginfo("receding_node: t %.2f s, %d steps, solve %.1f ms, %d sweeps, predicted %.2f mm, EE error "
                       "%.1f mm%s", t, c.steps, 1e3 * c.solve_time, c.sweeps, 1e3 * c.predicted_error, 1e3 * err,
                       ", MISSED (last plan kept)" if c.missed else "")

@@ -48,7 +48,11 @@ def test_missed_deadlines_keep_the_last_plan_and_are_counted():
     q0 = ROBOT.config.named_states["thesis_start"]
     c, plan = rh.plan(0.0, q0)
     assert c.missed and plan is None and rh.report()["missed"] == 1
-    assert rh.prev is None
+    # the late solve is not sent but warm-starts the next cycle, which then needs no more sweeps
+    assert rh.prev is not None and rh.prev[0] == 0.0
+    rh.deadline = float("inf")
+    c2, plan2 = rh.plan(0.1, rh.prev[1][1])
+    assert not c2.missed and plan2 is not None and c2.sweeps == 1 and c.sweeps > 1
 
 
 def test_warm_start_is_the_shifted_previous_plan():
