@@ -67,16 +67,24 @@ class RecedingHorizon:
     """Receding-horizon reach to ``goal`` (m, world) at ``goal_time`` (s) for an agsim_description model."""
 
     def __init__(self, robot, goal, goal_time=10.0, h=0.1, rate=10.0, deadline=None, min_steps=2,
-                 filter_tau=0.3, correct=True, backend="auto", sweeps=1, budget=0.8, **options):
+                 filter_tau=0.3, correct=True, backend="auto", sweeps=1, budget=0.8, start="reference", reuse=True,
+                 **options):
         self.robot, self.goal, self.goal_time, self.h = robot, np.asarray(goal, float), float(goal_time), float(h)
         self.rate = float(rate)
         self.deadline = 1.0 / self.rate if deadline is None else float(deadline)
         self.min_steps, self.filter_tau, self.correct = int(min_steps), float(filter_tau), bool(correct)
         self.options = {**OPTIONS, "backend": backend, **options}
-        self.warm_options = {**self.options, **WARM_OPTIONS, **({} if sweeps is None else {"max_sweeps": int(sweeps)})}
-        self.budget = None if "time_budget" in options else float(budget)
+        # sweeps=None, budget=None, start="estimate", reuse=False: the first landing's cycle (the bench's baseline)
+        self.warm_options = self.options if sweeps is None else {**self.options, **WARM_OPTIONS,
+                                                                 "max_sweeps": int(sweeps)}
+        self.budget = None if budget is None or "time_budget" in options else float(budget)
+        if start not in ("reference", "estimate"):
+            raise ValueError(f"start must be 'reference' or 'estimate', got {start!r}")
+        self.start, self.reuse = start, bool(reuse)
         self.estimate = np.zeros(robot.n)
-        self._template = None       # the full-horizon problem (``problem``)
+        T0 = max(self.min_steps, int(round(self.goal_time / self.h)))
+        mid = 0.5 * (np.asarray(robot.lower, float) + np.asarray(robot.upper, float))   # (x0 is set per cycle)
+        self._template = arm.reach_problem(robot, self.goal, T=T0, h=self.h, q0=mid)   # ``problem``'s source
         self.prev = None            # (t0, X) of the last accepted plan
         self.cycles: List[Cycle] = []
 
@@ -108,10 +116,7 @@ class RecedingHorizon:
         time-indexed precisions line up with the goal time), from ``x0``, with the EE target ``goal``."""
         from agsim_aico.problem import Problem, Term
         tpl = self._template
-        if tpl is None:
-            T0 = max(self.min_steps, int(round(self.goal_time / self.h)))
-            tpl = self._template = arm.reach_problem(self.robot, self.goal, T=T0, h=self.h, q0=x0)
-        if T > tpl.T:
+        if T > tpl.T or not self.reuse:
             return arm.reach_problem(self.robot, goal, T=T, h=self.h, q0=x0)
         k = tpl.T - T
         terms = [Term(m.task, np.tile(goal, (T + 1, 1)) if m.task.name == "ee_position" else m.target[k:],
@@ -181,6 +186,7 @@ class Run:
     cycles: dict = field(default_factory=dict)
     reference: tuple = ()        # (t, q_des, qd_des): what the controller was commanded, as recorded
     validation: dict = field(default_factory=dict)   # validate_run's verdict of that reference
+    reference_deviation: float = float("nan")   # m, max |fk(q_des) - nominal EE|: the commanded path's own change
 
 
 def _send(sim, times, positions, velocities, stamp):
@@ -198,13 +204,17 @@ def _record(sim, log):
 def _finish(name, sim, log, goal, nominal=None, cycles=None):
     t = np.array([x[0] for x in log])
     ee = np.array([x[1] for x in log])
-    dev = float("nan")
+    Q = np.array([x[2] for x in log])
+    dev = rdev = float("nan")
     if nominal is not None:
         nt, nee = nominal
         ref = np.stack([np.interp(t, nt, nee[:, k]) for k in range(3)], axis=1)
         dev = float(np.max(np.linalg.norm(ee - ref, axis=1)))
-    ref = (t, np.array([x[2] for x in log]), np.array([x[3] for x in log]))
-    return Run(name, t, ee, float(np.linalg.norm(ee[-1] - goal)), dev, sim.new_contacts, cycles or {}, ref)
+        cmd = np.array([sim.ee_position(q) for q in Q])
+        rdev = float(np.max(np.linalg.norm(cmd - ref, axis=1)))
+    ref = (t, Q, np.array([x[3] for x in log]))
+    return Run(name, t, ee, float(np.linalg.norm(ee[-1] - goal)), dev, sim.new_contacts, cycles or {}, ref,
+               reference_deviation=rdev)
 
 
 def validate_run(robot, run, q0, wrenches=(), water=None, every=0.05):
@@ -264,10 +274,10 @@ def _execute(sim, t_end, disturb, record_dt, every, period=None, after=None):
     return log
 
 
-def closed_loop(sim, rh, t_end, disturb=None, record_dt=0.01, reference=True):
+def closed_loop(sim, rh, t_end, disturb=None, record_dt=0.01):
     """Run ``rh`` (RecedingHorizon) against ``sim``: each cycle plans from the measured state and sends the
-    plan to the controller (replacing the running one from its start time). ``reference``: the plan
-    starts at the controller's desired position at the cycle's time (else at q + estimate, which jumps
+    plan to the controller (replacing the running one from its start time). ``rh.start`` "reference": the
+    plan starts at the controller's desired position at the cycle's time ("estimate": at q + estimate, which jumps
     by the unfiltered part of the tracking error every cycle: 28.7 mm deviation from the nominal without
     a push, against 16.6 mm). The simulation waits for the solve (a missed deadline keeps the last
     plan, as a live node would)."""
@@ -275,7 +285,7 @@ def closed_loop(sim, rh, t_end, disturb=None, record_dt=0.01, reference=True):
     state = {"last": sim.t}
 
     def cycle():
-        _, plan = rh.plan(sim.t, sim.q, sim.controller.desired(sim.t)[0] if reference else None)
+        _, plan = rh.plan(sim.t, sim.q, sim.controller.desired(sim.t)[0] if rh.start == "reference" else None)
         if plan is not None:
             _send(sim, plan.times, plan.positions, plan.velocities, sim.t)
 
@@ -285,7 +295,7 @@ def closed_loop(sim, rh, t_end, disturb=None, record_dt=0.01, reference=True):
     return _execute(sim, t_end, disturb, record_dt, cycle, period, observe)
 
 
-def feedback_law_loop(sim, prob, res, t_end, disturb=None, record_dt=0.01):
+def feedback_law_loop(sim, prob, res, t_end, disturb=None, record_dt=0.01, command="reference"):
     """Constrained AICO's u_t = o_t + O_t x_t (agsim_aico.control) closed loop in the simulator, every h s.
 
     The law's model is the planner's, x_{t+1} = x_t + h u_t with x the arm's configuration (its tasks are
@@ -304,7 +314,8 @@ def feedback_law_loop(sim, prob, res, t_end, disturb=None, record_dt=0.01):
     adds about 1 mm of start lag), replacing the running trajectory; u is clipped to the law's bounds
     and r to the joint limits; after T the last reference holds (the law has no terms past T).
     Limits: the law tracks the nominal plan, so it inherits the plan's own terminal error (case (c)'s
-    thesis-weight plan ends 12 mm from its goal), and it does not answer what changes after T."""
+    thesis-weight plan ends 12 mm from its goal), and it does not answer what changes after T.
+    ``command="measured"``: the first landing's form, a lone waypoint q + h u (the bench's baseline)."""
     law = feedback_law(prob, res)
     m = prob.model
     h, T = m.h, len(law.o)
@@ -317,6 +328,10 @@ def feedback_law_loop(sim, prob, res, t_end, disturb=None, record_dt=0.01):
         if i >= T:
             return
         u = law(i, sim.q)
+        if command == "measured":
+            _send(sim, [t0 + h * (i + 1)], [m.clamp(sim.q + h * u)], [np.zeros_like(u) if i == T - 1 else u], sim.t)
+            k["t"] = i + 1
+            return
         r1 = m.clamp(k["r"] + h * u)
         P = m.clamp(np.vstack([k["r"], r1, X[i + 2:] + (r1 - X[i + 1])]))
         V = np.gradient(P, h, axis=0)
@@ -360,12 +375,13 @@ def push_spec(force, start=PUSH_START, duration=-1.0, link="xystagelink_t"):
 
 
 def compare(robot, force, duration=-1.0, goal=None, goal_time=10.0, settle=2.0, columns=("open", "law", "rh"),
-            backend="auto", nominal=None, water=None, validate=False, seed=True, **rh_options):
+            backend="auto", nominal=None, water=None, validate=False, seed=True, law="reference", **rh_options):
     """Experiment 1 under a push (``force`` N on the tool from t = 3 s for ``duration``; None: no push):
     Run per column (open loop, feedback law, receding horizon), each from the thesis start in a fresh
     Simulator; ``water``: agsim_sim.water.WaterParams for the simulator (None: water.yaml, off by default);
     ``validate``: judge each column's commanded reference with the validator (``validate_run``);
-    ``seed``: the receding horizon's first cycle warm starts from the open-loop plan (``RecedingHorizon.seed``)."""
+    ``seed``: the receding horizon's first cycle warm starts from the open-loop plan (``RecedingHorizon.seed``);
+    ``law``: feedback_law_loop's ``command``; ``rh_options``: RecedingHorizon's."""
     from agsim_sim.sim import Simulator
     goal = np.asarray(robot.config.goal_position if goal is None else goal, float)
     q0 = robot.config.named_states["thesis_start"]
@@ -383,7 +399,7 @@ def compare(robot, force, duration=-1.0, goal=None, goal_time=10.0, settle=2.0, 
             if name == "open":
                 log = open_loop(sim, prob, res, t_end, disturb)
             elif name == "law":
-                log = feedback_law_loop(sim, prob, res, t_end, disturb)
+                log = feedback_law_loop(sim, prob, res, t_end, disturb, command=law)
             else:
                 rh = RecedingHorizon(robot, goal, goal_time, h=prob.model.h, backend=backend, **rh_options)
                 if seed:

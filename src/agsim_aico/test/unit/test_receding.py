@@ -82,3 +82,41 @@ def test_towed_reach_below_the_water_line():
     assert "controller" in v["failed_checks"], v
     t, Q, _ = runs["open"].reference
     assert Q.shape == (len(t), ROBOT.n)
+
+
+def test_cycle_problem_is_the_tail_of_the_full_horizon_one():
+    """``RecedingHorizon.problem`` (objects reused) and a freshly built reach problem of T steps are the same
+    problem: equal costs on random trajectories, equal targets and precisions (arm.reach_problem is the truth)."""
+    from agsim_aico import arm
+    goal = np.asarray(ROBOT.config.goal_position)
+    rh = rc.RecedingHorizon(ROBOT, goal)
+    rng = np.random.default_rng(3)
+    q0 = ROBOT.config.named_states["thesis_start"]
+    for T in (100, 37, 2):
+        g = goal + rng.normal(scale=0.01, size=3)
+        a, b = rh.problem(T, q0, g), arm.reach_problem(ROBOT, g, T=T, h=rh.h, q0=q0)
+        assert a.T == b.T == T and [t.task.name for t in a.terms] == [t.task.name for t in b.terms]
+        for ta, tb in zip(a.terms, b.terms):
+            np.testing.assert_array_equal(ta.target, tb.target)
+            np.testing.assert_array_equal(ta.precision, tb.precision)
+        X = q0 + np.cumsum(rng.normal(scale=0.02, size=(T + 1, ROBOT.n)), axis=0)
+        assert a.cost(X)[0] == pytest.approx(b.cost(X)[0], rel=1e-12)
+
+
+def test_without_a_push_the_commanded_path_is_the_nominal():
+    """No disturbance: each cycle starts at the controller's reference, a point of its own last plan, and
+    re-solves that plan's tail, which (Bellman) is the plan itself; so the commanded path stays on the
+    nominal one up to the last step (the last step is stretched over min_steps = 2), and the executed EE
+    deviates from the nominal no more than open loop's (the PD lag). The first landing, which started each
+    plan at q + estimate, jumped by the unfiltered tracking error every cycle (28.7 mm)."""
+    prob, res = rc.nominal_plan(ROBOT, ROBOT.config.goal_position)
+    runs = rc.compare(ROBOT, None, columns=("open", "rh"), nominal=(prob, res), correct=False)
+    rh, op = runs["rh"], runs["open"]
+    X = res.trajectory
+    t, Q, _ = rh.reference
+    k = np.searchsorted(t, prob.model.h * np.arange(len(X)) - 1e-9)
+    knots = (k < len(t)) & (prob.model.h * np.arange(len(X)) < 9.85)
+    d = [np.linalg.norm(ROBOT.fk(Q[i]) - ROBOT.fk(X[j])) for j, i in enumerate(k) if knots[j]]
+    assert max(d) < 1e-3, max(d)
+    assert rh.max_deviation <= op.max_deviation + 5e-4, (rh.max_deviation, op.max_deviation)
+    assert rh.final_error <= 0.005
