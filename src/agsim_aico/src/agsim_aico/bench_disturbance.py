@@ -94,6 +94,7 @@ def baseline(robot, nominal):
 
 
 def main(argv=None):
+    import os
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--population", type=int, default=6, help="random push directions (0: skip)")
     ap.add_argument("--out", default="out/bench/disturbance.png")

@@ -34,12 +34,6 @@ from agsim_aico.control import feedback_law
 from agsim_aico.solver import AICO
 
 OPTIONS = dict(alpha=0.8, cost_tol=1e-4, x_tol=1e-3)   # the thesis reproductions' ARM_OPTIONS
-#: a warm cycle (from the shifted last plan) makes ``sweeps`` AICO sweeps (default 1), as a real-time
-#: iteration does: the next cycle iterates on from the measured state (more sweeps per cycle change the
-#: bench's final errors and deviations by < 0.1 mm and cost a sweep each); its solver has a time budget
-#: of ``budget`` x the deadline, so a slow sweep returns the best trajectory so far (never worse than the
-#: warm start) instead of missing the deadline. A cold cycle (no plan yet) solves to convergence.
-WARM_OPTIONS = dict(min_sweeps=1)
 
 
 @dataclass
@@ -61,6 +55,14 @@ class Plan:
     times: np.ndarray
     positions: np.ndarray
     velocities: np.ndarray
+
+
+#: a warm cycle (from the shifted last plan) makes ``sweeps`` AICO sweeps (default 1), as a real-time
+#: iteration does: the next cycle iterates on from the measured state (more sweeps per cycle change the
+#: bench's final errors and deviations by < 0.1 mm and cost a sweep each); its solver has a time budget
+#: of ``budget`` x the deadline, so a slow sweep returns the best trajectory so far (never worse than the
+#: warm start) instead of missing the deadline. A cold cycle (no plan yet) solves to convergence.
+WARM_OPTIONS = dict(min_sweeps=1)
 
 
 class RecedingHorizon:
