@@ -125,6 +125,12 @@ class RecedingHorizon:
                       m.precision[k:]) for m in tpl.terms]
         return Problem(tpl.model, x0, T, terms, list(tpl.constraints))
 
+    def steps(self, t):
+        """Horizon of the cycle at ``t``: the steps left to the goal time (the last one lands on it: no step is
+        stretched), and ``min_steps`` once it has passed (the plan then holds the goal)."""
+        left = int(round((self.goal_time - t) / self.h))
+        return left if left >= 1 else self.min_steps
+
     def plan(self, t, q, reference=None):
         """Replan at time ``t`` from measured ``q`` (and ``reference``, the controller's desired position at
         ``t``: the plan starts there, so the running reference continues without a jump; without it, at
@@ -140,7 +146,7 @@ class RecedingHorizon:
         x0 = np.clip(xd, r.lower, r.upper)
         corr = (np.asarray(r.fk(xd)) - np.asarray(r.fk(q))) if self.correct else np.zeros(3)
         goal = self.goal + corr
-        T = max(self.min_steps, int(round((self.goal_time - t) / self.h)))
+        T = self.steps(t)
         prob = self.problem(T, x0, goal)
         init = self._init(t, T, x0)
         w = time.perf_counter()

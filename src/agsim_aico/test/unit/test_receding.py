@@ -106,16 +106,17 @@ def test_cycle_problem_is_the_tail_of_the_full_horizon_one():
 def test_without_a_push_the_commanded_path_is_the_nominal():
     """No disturbance: each cycle starts at the controller's reference, a point of its own last plan, and
     re-solves that plan's tail, which (Bellman) is the plan itself; so the commanded path stays on the
-    nominal one up to the last step (the last step is stretched over min_steps = 2), and the executed EE
-    deviates from the nominal no more than open loop's (the PD lag). The first landing, which started each
-    plan at q + estimate, jumped by the unfiltered tracking error every cycle (28.7 mm)."""
+    nominal one up to the goal time, its last step landing on it (the goal correction, off here, would
+    answer the PD's stopping lag after it), and the executed EE deviates from the nominal no more than open
+    loop's (the PD lag). The first landing, which started each plan at q + estimate, jumped by the
+    unfiltered tracking error every cycle (28.7 mm)."""
     prob, res = rc.nominal_plan(ROBOT, ROBOT.config.goal_position)
     runs = rc.compare(ROBOT, None, columns=("open", "rh"), nominal=(prob, res), correct=False)
     rh, op = runs["rh"], runs["open"]
     X = res.trajectory
     t, Q, _ = rh.reference
     k = np.searchsorted(t, prob.model.h * np.arange(len(X)) - 1e-9)
-    knots = (k < len(t)) & (prob.model.h * np.arange(len(X)) < 9.85)
+    knots = k < len(t)
     d = [np.linalg.norm(ROBOT.fk(Q[i]) - ROBOT.fk(X[j])) for j, i in enumerate(k) if knots[j]]
     assert max(d) < 1e-3, max(d)
     assert rh.max_deviation <= op.max_deviation + 5e-4, (rh.max_deviation, op.max_deviation)
