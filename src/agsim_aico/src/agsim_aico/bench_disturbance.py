@@ -76,7 +76,7 @@ def plot(cases, path):
 
 #: the first landing's receding horizon (issue 15): plans from q + estimate, solved to convergence every
 #: cycle, the problem rebuilt every cycle; its feedback law sent q + h u as a lone waypoint
-BASELINE = dict(start="estimate", sweeps=None, budget=None, reuse=False)
+BASELINE = dict(start="estimate", sweeps=None, budget=None, reuse=False, land=False)
 
 
 def baseline(robot, nominal):

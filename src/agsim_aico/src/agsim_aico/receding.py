@@ -70,19 +70,20 @@ class RecedingHorizon:
 
     def __init__(self, robot, goal, goal_time=10.0, h=0.1, rate=10.0, deadline=None, min_steps=2,
                  filter_tau=0.3, correct=True, backend="auto", sweeps=1, budget=0.8, start="reference", reuse=True,
-                 **options):
+                 land=True, **options):
         self.robot, self.goal, self.goal_time, self.h = robot, np.asarray(goal, float), float(goal_time), float(h)
         self.rate = float(rate)
         self.deadline = 1.0 / self.rate if deadline is None else float(deadline)
         self.min_steps, self.filter_tau, self.correct = int(min_steps), float(filter_tau), bool(correct)
         self.options = {**OPTIONS, "backend": backend, **options}
-        # sweeps=None, budget=None, start="estimate", reuse=False: the first landing's cycle (the bench's baseline)
+        # sweeps=None, budget=None, start="estimate", reuse=False, land=False: the first landing's cycle (the
+        # bench's baseline)
         self.warm_options = self.options if sweeps is None else {**self.options, **WARM_OPTIONS,
                                                                  "max_sweeps": int(sweeps)}
         self.budget = None if budget is None or "time_budget" in options else float(budget)
         if start not in ("reference", "estimate"):
             raise ValueError(f"start must be 'reference' or 'estimate', got {start!r}")
-        self.start, self.reuse = start, bool(reuse)
+        self.start, self.reuse, self.land = start, bool(reuse), bool(land)
         self.estimate = np.zeros(robot.n)
         T0 = max(self.min_steps, int(round(self.goal_time / self.h)))
         mid = 0.5 * (np.asarray(robot.lower, float) + np.asarray(robot.upper, float))   # (x0 is set per cycle)
@@ -127,9 +128,10 @@ class RecedingHorizon:
 
     def steps(self, t):
         """Horizon of the cycle at ``t``: the steps left to the goal time (the last one lands on it: no step is
-        stretched), and ``min_steps`` once it has passed (the plan then holds the goal)."""
+        stretched), and ``min_steps`` once it has passed (the plan then holds the goal); ``land`` False:
+        at least ``min_steps`` throughout (the last steps stretched)."""
         left = int(round((self.goal_time - t) / self.h))
-        return left if left >= 1 else self.min_steps
+        return left if left >= 1 and self.land else max(left, self.min_steps)
 
     def plan(self, t, q, reference=None):
         """Replan at time ``t`` from measured ``q`` (and ``reference``, the controller's desired position at
