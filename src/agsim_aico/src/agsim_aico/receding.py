@@ -10,8 +10,9 @@ Every cycle (``rate``, 10 Hz default) ``RecedingHorizon.plan(t, q, reference)``:
   is the nominal's; its GOAL IS CORRECTED by the predicted deflection of the tool,
   goal' = goal + fk(x0) - fk(x0 - d): a kinematic plan that ends at goal' leaves the pushed tool at the
   goal (a steady offset the plan itself cannot see; the correction acts like an integral term);
-- the horizon shrinks to the goal time: T = max(min_steps, round((goal_time - t) / h)) steps of h, the
-  problem being the last T steps of the full-horizon one (``problem``: built once, objects reused);
+- the horizon shrinks to the goal time: T = round((goal_time - t) / h) steps of h (``steps``: the last
+  step lands on the goal time; ``min_steps`` after it), the problem being the last T steps of the
+  full-horizon one (``problem``: built once, objects reused);
 - warm start from the previous plan shifted to the new start time (sampled at t + k h, held at its end),
   then one AICO sweep (``sweeps``; a real-time iteration) within a time budget of ``budget`` x the
   deadline; a cold first cycle solves to convergence;
@@ -88,7 +89,7 @@ class RecedingHorizon:
         T0 = max(self.min_steps, int(round(self.goal_time / self.h)))
         mid = 0.5 * (np.asarray(robot.lower, float) + np.asarray(robot.upper, float))   # (x0 is set per cycle)
         self._template = arm.reach_problem(robot, self.goal, T=T0, h=self.h, q0=mid)   # ``problem``'s source
-        self.prev = None            # (t0, X) of the last accepted plan
+        self.prev = None            # (t0, X) of the last plan, sent or late (the next warm start)
         self.cycles: List[Cycle] = []
 
     def seed(self, t0, X):
@@ -170,7 +171,7 @@ class RecedingHorizon:
         return c, (None if missed else plan)
 
     def report(self):
-        """Cycle statistics: count, missed, solve time median / p95 / max (s), sweeps median."""
+        """Cycle statistics: count, missed, solve time and whole-cycle time median / p95 / max (s), sweeps median."""
         if not self.cycles:
             return {"cycles": 0}
         st = np.array([c.solve_time for c in self.cycles])
