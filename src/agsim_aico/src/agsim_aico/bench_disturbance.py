@@ -4,7 +4,11 @@
 below the water line (z 1.2 m) with the water model on and a towing current along x; (a) again
 with the numpy solver (cycle times); a population of 20 N pushes in seeded random directions. Columns:
 open loop (the plan sent once), constrained AICO's feedback law u = o + O x closed loop, receding
-horizon (agsim_aico.receding). Figure: EE error over time for (a), (b), (c) -> out/bench/disturbance.png.
+horizon (agsim_aico.receding); per case also the commanded reference's own deviation from the nominal
+path, and the receding horizon's whole-cycle times beside its solve times. Baseline in the same run:
+the first landing's receding horizon and feedback law (``BASELINE``) on (0), (a) and (a) numpy. The load
+average is printed (the 2 cores are shared). Figure: EE error over time for (a), (b), (c) ->
+out/bench/disturbance.png.
 """
 import argparse
 import os
