@@ -91,9 +91,10 @@ class RecedingNode:
         settled = self.inside_since is not None and t - self.inside_since >= self.settled_time
         if t >= self.duration and (settled or t >= self.duration + self.settle_limit):
             rep = rh.report()
-            rospy.loginfo("receding_node: done at t = %.2f s, EE error %.1f mm (%s); %d cycles, %d missed, solve "
-                          "median %.1f ms, p95 %.1f ms", t, 1e3 * err, "reached" if err <= self.tolerance else
-                          "NOT reached", rep["cycles"], rep["missed"], 1e3 * rep["solve_median"],
+            rospy.loginfo("receding_node: done at t = %.2f s, EE error %.1f mm (%s); %d cycles, %d missed, cycle "
+                          "median %.1f ms, p95 %.1f ms (solve median %.1f ms, p95 %.1f ms)", t, 1e3 * err,
+                          "reached" if err <= self.tolerance else "NOT reached", rep["cycles"], rep["missed"],
+                          1e3 * rep["cycle_median"], 1e3 * rep["cycle_p95"], 1e3 * rep["solve_median"],
                           1e3 * rep["solve_p95"])
             with self.lock:
                 self.rh = None
