@@ -1,19 +1,26 @@
 """Receding-horizon AICO (ROS-free): replan from the measured state at a rate, so the plan answers.
 
-Every cycle (``rate``, 10 Hz default) ``RecedingHorizon.plan(t, q)``:
+Every cycle (``rate``, 10 Hz default) ``RecedingHorizon.plan(t, q, reference)``:
 - disturbance estimate (from the TRACKING ERROR): ``observe`` low-pass filters the controller's joint
   error d = q_des - q (time constant ``filter_tau``); under a constant external wrench the PD-held
   arm settles at d = K_p^-1 J^T F, so d is the joint deflection the disturbance causes;
-- the plan starts at x0 = q + d (the reference that holds the measured pose against the disturbance)
-  and its GOAL IS CORRECTED by the predicted deflection of the tool, goal' = goal + fk(q + d) - fk(q):
-  a kinematic plan that ends at goal' leaves the pushed tool at the goal (a steady offset the plan
-  itself cannot see; the correction acts like an integral term);
-- the horizon shrinks to the goal time: T = max(min_steps, round((goal_time - t) / h)) steps of h;
-- warm start from the previous plan shifted to the new start time (sampled at t + k h, held at its end);
-- a solve slower than ``deadline`` (default 1 / rate) is discarded and counted (the last plan keeps
-  running): in a live node the cycle never blocks the controller.
-Each cycle reports solve time, sweeps, horizon, the predicted terminal error of the plan (to goal')
-and the correction. ``closed_loop`` runs it against ``agsim_sim.sim.Simulator`` with JTC replacement
+- the plan starts at x0 = the controller's desired position at t (``reference``; without one, q + d):
+  the running reference continues without a jump (JTC replacement from the plan's start time), so
+  without a disturbance every cycle re-solves the tail of its own plan (Bellman) and the executed path
+  is the nominal's; its GOAL IS CORRECTED by the predicted deflection of the tool,
+  goal' = goal + fk(x0) - fk(x0 - d): a kinematic plan that ends at goal' leaves the pushed tool at the
+  goal (a steady offset the plan itself cannot see; the correction acts like an integral term);
+- the horizon shrinks to the goal time: T = round((goal_time - t) / h) steps of h (``steps``: the last
+  step lands on the goal time; ``min_steps`` after it), the problem being the last T steps of the
+  full-horizon one (``problem``: built once, objects reused);
+- warm start from the previous plan shifted to the new start time (sampled at t + k h, held at its end),
+  then one AICO sweep (``sweeps``; a real-time iteration) within a time budget of ``budget`` x the
+  deadline; a cold first cycle solves to convergence;
+- a cycle slower than ``deadline`` (default 1 / rate, the whole cycle) is not sent and is counted (the
+  last plan keeps running; its result still warm-starts the next cycle): in a live node the cycle never
+  blocks the controller.
+Each cycle reports solve and cycle time, sweeps, horizon, the predicted terminal error of the plan (to
+goal') and the correction. ``closed_loop`` runs it against ``agsim_sim.sim.Simulator`` with JTC replacement
 semantics; ``open_loop`` and ``feedback_law_loop`` (constrained AICO's u = o + O x, ``control``) are
 the baselines on the same run.
 """
@@ -40,6 +47,7 @@ class Cycle:
     correction: np.ndarray       # m, goal' - goal
     missed: bool = False
     converged: bool = True
+    cycle_time: float = float("nan")   # s, the whole cycle (problem, warm start, solve, plan), judged by the deadline
 
 
 @dataclass
@@ -50,18 +58,38 @@ class Plan:
     velocities: np.ndarray
 
 
+#: a warm cycle (from the shifted last plan) makes ``sweeps`` AICO sweeps (default 1), as a real-time
+#: iteration does: the next cycle iterates on from the measured state (more sweeps per cycle change the
+#: bench's final errors and deviations by < 0.1 mm and cost a sweep each); its solver has a time budget
+#: of ``budget`` x the deadline, so a slow sweep returns the best trajectory so far (never worse than the
+#: warm start) instead of missing the deadline. A cold cycle (no plan yet) solves to convergence.
+WARM_OPTIONS = dict(min_sweeps=1)
+
+
 class RecedingHorizon:
     """Receding-horizon reach to ``goal`` (m, world) at ``goal_time`` (s) for an agsim_description model."""
 
     def __init__(self, robot, goal, goal_time=10.0, h=0.1, rate=10.0, deadline=None, min_steps=2,
-                 filter_tau=0.3, correct=True, backend="auto", **options):
+                 filter_tau=0.3, correct=True, backend="auto", sweeps=1, budget=0.8, start="reference", reuse=True,
+                 land=True, **options):
         self.robot, self.goal, self.goal_time, self.h = robot, np.asarray(goal, float), float(goal_time), float(h)
         self.rate = float(rate)
         self.deadline = 1.0 / self.rate if deadline is None else float(deadline)
         self.min_steps, self.filter_tau, self.correct = int(min_steps), float(filter_tau), bool(correct)
         self.options = {**OPTIONS, "backend": backend, **options}
+        # sweeps=None, budget=None, start="estimate", reuse=False, land=False: the first landing's cycle (the
+        # bench's baseline)
+        self.warm_options = self.options if sweeps is None else {**self.options, **WARM_OPTIONS,
+                                                                 "max_sweeps": int(sweeps)}
+        self.budget = None if budget is None or "time_budget" in options else float(budget)
+        if start not in ("reference", "estimate"):
+            raise ValueError(f"start must be 'reference' or 'estimate', got {start!r}")
+        self.start, self.reuse, self.land = start, bool(reuse), bool(land)
         self.estimate = np.zeros(robot.n)
-        self.prev = None            # (t0, X) of the last accepted plan
+        T0 = max(self.min_steps, int(round(self.goal_time / self.h)))
+        mid = 0.5 * (np.asarray(robot.lower, float) + np.asarray(robot.upper, float))   # (x0 is set per cycle)
+        self._template = arm.reach_problem(robot, self.goal, T=T0, h=self.h, q0=mid)   # ``problem``'s source
+        self.prev = None            # (t0, X) of the last plan, sent or late (the next warm start)
         self.cycles: List[Cycle] = []
 
     def seed(self, t0, X):
@@ -86,41 +114,74 @@ class RecedingHorizon:
         init[0] = x0
         return init
 
-    def plan(self, t, q):
-        """Replan at time ``t`` from measured ``q``; returns (Cycle, Plan or None: keep the last one)."""
+    def problem(self, T, x0, goal):
+        """The reach problem of one cycle: the last T steps of the full-horizon problem (built once, its
+        model and task objects reused: a receding horizon keeps the tail of the original problem, so the
+        time-indexed precisions line up with the goal time), from ``x0``, with the EE target ``goal``."""
+        from agsim_aico.problem import Problem, Term
+        tpl = self._template
+        if T > tpl.T or not self.reuse:
+            return arm.reach_problem(self.robot, goal, T=T, h=self.h, q0=x0)
+        k = tpl.T - T
+        terms = [Term(m.task, np.tile(goal, (T + 1, 1)) if m.task.name == "ee_position" else m.target[k:],
+                      m.precision[k:]) for m in tpl.terms]
+        return Problem(tpl.model, x0, T, terms, list(tpl.constraints))
+
+    def steps(self, t):
+        """Horizon of the cycle at ``t``: the steps left to the goal time (the last one lands on it: no step is
+        stretched), and ``min_steps`` once it has passed (the plan then holds the goal); ``land`` False:
+        at least ``min_steps`` throughout (the last steps stretched)."""
+        left = int(round((self.goal_time - t) / self.h))
+        return left if left >= 1 and self.land else max(left, self.min_steps)
+
+    def plan(self, t, q, reference=None):
+        """Replan at time ``t`` from measured ``q`` (and ``reference``, the controller's desired position at
+        ``t``: the plan starts there, so the running reference continues without a jump; without it, at
+        q + estimate). Returns (Cycle, Plan or None: keep the last one)."""
+        w0 = time.perf_counter()
         r = self.robot
         q = np.asarray(q, float)
-        xd = q + self.estimate             # may lie past a limit the disturbance pushes a joint against
+        if reference is not None:
+            xd = np.asarray(reference, float)
+            q = xd - self.estimate
+        else:
+            xd = q + self.estimate             # may lie past a limit the disturbance pushes a joint against
         x0 = np.clip(xd, r.lower, r.upper)
         corr = (np.asarray(r.fk(xd)) - np.asarray(r.fk(q))) if self.correct else np.zeros(3)
         goal = self.goal + corr
-        T = max(self.min_steps, int(round((self.goal_time - t) / self.h)))
-        prob = arm.reach_problem(r, goal, T=T, h=self.h, q0=x0)
+        T = self.steps(t)
+        prob = self.problem(T, x0, goal)
         init = self._init(t, T, x0)
         w = time.perf_counter()
-        res = AICO(prob, **self.options).solve(init)
+        opts = self.options if init is None else self.warm_options
+        if init is not None and self.budget is not None and np.isfinite(self.deadline):
+            opts = {**opts, "time_budget": self.budget * self.deadline}
+        res = AICO(prob, **opts).solve(init)
         dt = time.perf_counter() - w
         X = res.trajectory
         pred = float(np.linalg.norm(np.asarray(r.fk(X[-1])) - goal))
-        missed = dt > self.deadline
-        c = Cycle(t, T, dt, res.sweeps, pred, corr, missed, res.converged)
-        self.cycles.append(c)
-        if missed:
-            return c, None
-        self.prev = (t, X)
         V = np.gradient(X, self.h, axis=0)
         V[-1] = 0.0
-        return c, Plan(t + self.h * np.arange(1, T + 1), X[1:], V[1:])
+        plan = Plan(t + self.h * np.arange(1, T + 1), X[1:], V[1:])
+        ct = time.perf_counter() - w0
+        missed = ct > self.deadline
+        c = Cycle(t, T, dt, res.sweeps, pred, corr, missed, res.converged, ct)
+        self.cycles.append(c)
+        self.prev = (t, X)          # a late plan is not sent, but it still warm-starts the next cycle
+        return c, (None if missed else plan)
 
     def report(self):
-        """Cycle statistics: count, missed, solve time median / p95 / max (s), sweeps median."""
+        """Cycle statistics: count, missed, solve time and whole-cycle time median / p95 / max (s), sweeps median."""
         if not self.cycles:
             return {"cycles": 0}
         st = np.array([c.solve_time for c in self.cycles])
+        ct = np.array([c.cycle_time for c in self.cycles])
         return {"cycles": len(self.cycles), "missed": sum(c.missed for c in self.cycles),
                 "solve_median": float(np.median(st)), "solve_p95": float(np.percentile(st, 95)),
                 "solve_max": float(st.max()), "sweeps_median": float(np.median([c.sweeps for c in self.cycles])),
-                "predicted_error_last": self.cycles[-1].predicted_error}
+                "predicted_error_last": self.cycles[-1].predicted_error,
+                "cycle_median": float(np.median(ct)), "cycle_p95": float(np.percentile(ct, 95)),
+                "cycle_max": float(ct.max())}
 
 
 # ---------------------------------------------------------------------------------------------- runs
@@ -136,6 +197,7 @@ class Run:
     cycles: dict = field(default_factory=dict)
     reference: tuple = ()        # (t, q_des, qd_des): what the controller was commanded, as recorded
     validation: dict = field(default_factory=dict)   # validate_run's verdict of that reference
+    reference_deviation: float = float("nan")   # m, max |fk(q_des) - nominal EE|: the commanded path's own change
 
 
 def _send(sim, times, positions, velocities, stamp):
@@ -153,13 +215,17 @@ def _record(sim, log):
 def _finish(name, sim, log, goal, nominal=None, cycles=None):
     t = np.array([x[0] for x in log])
     ee = np.array([x[1] for x in log])
-    dev = float("nan")
+    Q = np.array([x[2] for x in log])
+    dev = rdev = float("nan")
     if nominal is not None:
         nt, nee = nominal
         ref = np.stack([np.interp(t, nt, nee[:, k]) for k in range(3)], axis=1)
         dev = float(np.max(np.linalg.norm(ee - ref, axis=1)))
-    ref = (t, np.array([x[2] for x in log]), np.array([x[3] for x in log]))
-    return Run(name, t, ee, float(np.linalg.norm(ee[-1] - goal)), dev, sim.new_contacts, cycles or {}, ref)
+        cmd = np.array([sim.ee_position(q) for q in Q])
+        rdev = float(np.max(np.linalg.norm(cmd - ref, axis=1)))
+    ref = (t, Q, np.array([x[3] for x in log]))
+    return Run(name, t, ee, float(np.linalg.norm(ee[-1] - goal)), dev, sim.new_contacts, cycles or {}, ref,
+               reference_deviation=rdev)
 
 
 def validate_run(robot, run, q0, wrenches=(), water=None, every=0.05):
@@ -221,13 +287,16 @@ def _execute(sim, t_end, disturb, record_dt, every, period=None, after=None):
 
 def closed_loop(sim, rh, t_end, disturb=None, record_dt=0.01):
     """Run ``rh`` (RecedingHorizon) against ``sim``: each cycle plans from the measured state and sends the
-    plan to the controller (replacing the running one from its start time). The simulation waits for
-    the solve (a missed deadline keeps the last plan, as a live node would)."""
+    plan to the controller (replacing the running one from its start time). ``rh.start`` "reference": the
+    plan starts at the controller's desired position at the cycle's time ("estimate": at q + estimate, which jumps
+    by the unfiltered part of the tracking error every cycle: 28.7 mm deviation from the nominal without
+    a push, against 16.6 mm). The simulation waits for the solve (a missed deadline keeps the last
+    plan, as a live node would)."""
     period = 1.0 / rh.rate
     state = {"last": sim.t}
 
     def cycle():
-        _, plan = rh.plan(sim.t, sim.q)
+        _, plan = rh.plan(sim.t, sim.q, sim.controller.desired(sim.t)[0] if rh.start == "reference" else None)
         if plan is not None:
             _send(sim, plan.times, plan.positions, plan.velocities, sim.t)
 
@@ -237,12 +306,32 @@ def closed_loop(sim, rh, t_end, disturb=None, record_dt=0.01):
     return _execute(sim, t_end, disturb, record_dt, cycle, period, observe)
 
 
-def feedback_law_loop(sim, prob, res, t_end, disturb=None, record_dt=0.01):
-    """Constrained AICO's u_t = o_t + O_t x_t (agsim_aico.control) closed loop: every h the measured q
-    gives u, and the controller is sent the next waypoint q + h u (with velocity u); after T, it holds."""
+def feedback_law_loop(sim, prob, res, t_end, disturb=None, record_dt=0.01, command="reference"):
+    """Constrained AICO's u_t = o_t + O_t x_t (agsim_aico.control) closed loop in the simulator, every h s.
+
+    The law's model is the planner's, x_{t+1} = x_t + h u_t with x the arm's configuration (its tasks are
+    on fk(x)); O_t is the LQ gain of the linearised plan (the sensitivity of the optimal control to the
+    state, tested against finite differences of the exact optimum). In the simulator u is realised
+    through the controller's reference r, r_{t+1} = r_t + h u_t, and the PD-held arm sits at
+    q = r - d (d = q_des - q, the tracking error; K_p^-1 J^T F under a constant wrench F). So
+    q_{t+1} - q_t = h u_t - (d_{t+1} - d_t): the kinematic model holds for the MEASURED q whenever d is
+    steady, and a change of d (a push) is a perturbation of the state that u = o + O q answers. Hence x
+    is the measured q and u is integrated on the reference. (Sending q + h u instead, r_{t+1} = r_t + h u_t
+    - d_t, subtracts the deflection from the reference every step: a drift the law balances only with a
+    position error of about d / (h |O|), 105 mm under 20 N to the end, worse than open loop's 28 mm.)
+
+    Each step sends the new waypoint r_{t+1} and the nominal plan's remaining points offset by
+    r_{t+1} - x_{t+1} (the JTC's spline sees what comes next, as with the open-loop plan; a lone waypoint
+    adds about 1 mm of start lag), replacing the running trajectory; u is clipped to the law's bounds
+    and r to the joint limits; after T the last reference holds (the law has no terms past T).
+    Limits: the law tracks the nominal plan, so it inherits the plan's own terminal error (case (c)'s
+    thesis-weight plan ends 12 mm from its goal), and it does not answer what changes after T.
+    ``command="measured"``: the first landing's form, a lone waypoint q + h u (the bench's baseline)."""
     law = feedback_law(prob, res)
-    h, T = prob.model.h, len(law.o)
-    k = {"t": 0}
+    m = prob.model
+    h, T = m.h, len(law.o)
+    X = res.trajectory
+    k = {"t": 0, "r": np.asarray(prob.x0, float).copy()}
     t0 = sim.t
 
     def every():
@@ -250,10 +339,16 @@ def feedback_law_loop(sim, prob, res, t_end, disturb=None, record_dt=0.01):
         if i >= T:
             return
         u = law(i, sim.q)
-        q1 = np.clip(sim.q + h * u, prob.model.lower, prob.model.upper)
-        v = np.zeros_like(u) if i == T - 1 else u
-        _send(sim, [t0 + h * (i + 1)], [q1], [v], sim.t)
-        k["t"] = i + 1
+        if command == "measured":
+            _send(sim, [t0 + h * (i + 1)], [m.clamp(sim.q + h * u)], [np.zeros_like(u) if i == T - 1 else u], sim.t)
+            k["t"] = i + 1
+            return
+        r1 = m.clamp(k["r"] + h * u)
+        P = m.clamp(np.vstack([k["r"], r1, X[i + 2:] + (r1 - X[i + 1])]))
+        V = np.gradient(P, h, axis=0)
+        V[-1] = 0.0
+        _send(sim, t0 + h * np.arange(i + 1, T + 1), P[1:], V[1:], sim.t)
+        k["t"], k["r"] = i + 1, r1
     return _execute(sim, t_end, disturb, record_dt, every, period=h)
 
 
@@ -291,12 +386,13 @@ def push_spec(force, start=PUSH_START, duration=-1.0, link="xystagelink_t"):
 
 
 def compare(robot, force, duration=-1.0, goal=None, goal_time=10.0, settle=2.0, columns=("open", "law", "rh"),
-            backend="auto", nominal=None, water=None, validate=False, seed=True, **rh_options):
+            backend="auto", nominal=None, water=None, validate=False, seed=True, law="reference", **rh_options):
     """Experiment 1 under a push (``force`` N on the tool from t = 3 s for ``duration``; None: no push):
     Run per column (open loop, feedback law, receding horizon), each from the thesis start in a fresh
     Simulator; ``water``: agsim_sim.water.WaterParams for the simulator (None: water.yaml, off by default);
     ``validate``: judge each column's commanded reference with the validator (``validate_run``);
-    ``seed``: the receding horizon's first cycle warm starts from the open-loop plan (``RecedingHorizon.seed``)."""
+    ``seed``: the receding horizon's first cycle warm starts from the open-loop plan (``RecedingHorizon.seed``);
+    ``law``: feedback_law_loop's ``command``; ``rh_options``: RecedingHorizon's."""
     from agsim_sim.sim import Simulator
     goal = np.asarray(robot.config.goal_position if goal is None else goal, float)
     q0 = robot.config.named_states["thesis_start"]
@@ -314,7 +410,7 @@ def compare(robot, force, duration=-1.0, goal=None, goal_time=10.0, settle=2.0, 
             if name == "open":
                 log = open_loop(sim, prob, res, t_end, disturb)
             elif name == "law":
-                log = feedback_law_loop(sim, prob, res, t_end, disturb)
+                log = feedback_law_loop(sim, prob, res, t_end, disturb, command=law)
             else:
                 rh = RecedingHorizon(robot, goal, goal_time, h=prob.model.h, backend=backend, **rh_options)
                 if seed:

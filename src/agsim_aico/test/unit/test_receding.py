@@ -14,7 +14,7 @@ PUSH = [0.0, 0.0, -20.0]
 
 @pytest.fixture(scope="module")
 def runs():
-    return rc.compare(ROBOT, PUSH, columns=("open", "rh"))
+    return rc.compare(ROBOT, PUSH)
 
 
 def test_open_loop_is_pushed_off(runs):
@@ -28,6 +28,15 @@ def test_receding_horizon_ends_within_tolerance(runs):
     assert rh.contacts == 0
 
 
+def test_feedback_law_answers_a_sustained_push(runs):
+    """u = o + O q on the measured q, integrated on the reference: the push is a state perturbation the
+    law's gain removes by the goal time (the form that sends q + h u ended 105 mm off, worse than open loop)."""
+    law, op = runs["law"], runs["open"]
+    assert law.final_error <= 0.005, law.final_error
+    assert law.max_deviation < op.max_deviation, (law.max_deviation, op.max_deviation)
+    assert law.contacts == 0
+
+
 def test_without_correction_the_offset_stays():
     """The goal correction is what removes the offset: replanning alone from the measured state does not."""
     r = rc.compare(ROBOT, PUSH, columns=("rh",), correct=False)["rh"]
@@ -39,7 +48,11 @@ def test_missed_deadlines_keep_the_last_plan_and_are_counted():
     q0 = ROBOT.config.named_states["thesis_start"]
     c, plan = rh.plan(0.0, q0)
     assert c.missed and plan is None and rh.report()["missed"] == 1
-    assert rh.prev is None
+    # the late solve is not sent but warm-starts the next cycle, which then needs no more sweeps
+    assert rh.prev is not None and rh.prev[0] == 0.0
+    rh.deadline = float("inf")
+    c2, plan2 = rh.plan(0.1, rh.prev[1][1])
+    assert not c2.missed and plan2 is not None and c2.sweeps == 1 and c.sweeps > 1
 
 
 def test_warm_start_is_the_shifted_previous_plan():
@@ -69,3 +82,42 @@ def test_towed_reach_below_the_water_line():
     assert "controller" in v["failed_checks"], v
     t, Q, _ = runs["open"].reference
     assert Q.shape == (len(t), ROBOT.n)
+
+
+def test_cycle_problem_is_the_tail_of_the_full_horizon_one():
+    """``RecedingHorizon.problem`` (objects reused) and a freshly built reach problem of T steps are the same
+    problem: equal costs on random trajectories, equal targets and precisions (arm.reach_problem is the truth)."""
+    from agsim_aico import arm
+    goal = np.asarray(ROBOT.config.goal_position)
+    rh = rc.RecedingHorizon(ROBOT, goal)
+    rng = np.random.default_rng(3)
+    q0 = ROBOT.config.named_states["thesis_start"]
+    for T in (100, 37, 2):
+        g = goal + rng.normal(scale=0.01, size=3)
+        a, b = rh.problem(T, q0, g), arm.reach_problem(ROBOT, g, T=T, h=rh.h, q0=q0)
+        assert a.T == b.T == T and [t.task.name for t in a.terms] == [t.task.name for t in b.terms]
+        for ta, tb in zip(a.terms, b.terms):
+            np.testing.assert_array_equal(ta.target, tb.target)
+            np.testing.assert_array_equal(ta.precision, tb.precision)
+        X = q0 + np.cumsum(rng.normal(scale=0.02, size=(T + 1, ROBOT.n)), axis=0)
+        assert a.cost(X)[0] == pytest.approx(b.cost(X)[0], rel=1e-12)
+
+
+def test_without_a_push_the_commanded_path_is_the_nominal():
+    """No disturbance: each cycle starts at the controller's reference, a point of its own last plan, and
+    re-solves that plan's tail, which (Bellman) is the plan itself; so the commanded path stays on the
+    nominal one up to the goal time, its last step landing on it (the goal correction, off here, would
+    answer the PD's stopping lag after it), and the executed EE deviates from the nominal no more than open
+    loop's (the PD lag). The first landing, which started each plan at q + estimate, jumped by the
+    unfiltered tracking error every cycle (28.7 mm)."""
+    prob, res = rc.nominal_plan(ROBOT, ROBOT.config.goal_position)
+    runs = rc.compare(ROBOT, None, columns=("open", "rh"), nominal=(prob, res), correct=False)
+    rh, op = runs["rh"], runs["open"]
+    X = res.trajectory
+    t, Q, _ = rh.reference
+    k = np.searchsorted(t, prob.model.h * np.arange(len(X)) - 1e-9)
+    knots = k < len(t)
+    d = [np.linalg.norm(ROBOT.fk(Q[i]) - ROBOT.fk(X[j])) for j, i in enumerate(k) if knots[j]]
+    assert max(d) < 1e-3, max(d)
+    assert rh.max_deviation <= op.max_deviation + 5e-4, (rh.max_deviation, op.max_deviation)
+    assert rh.final_error <= 0.005
