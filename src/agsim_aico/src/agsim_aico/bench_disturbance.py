@@ -7,7 +7,6 @@ open loop (the plan sent once), constrained AICO's feedback law u = o + O x clos
 horizon (agsim_aico.receding). Figure: EE error over time for (a), (b), (c) -> out/bench/disturbance.png.
 """
 import argparse
-import os
 
 import numpy as np
 
@@ -40,26 +39,8 @@ def verdicts(runs):
 
 
 def plot(cases, path):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(1, len(cases), figsize=(6 * len(cases), 4), squeeze=False)
-    for ax, (title, runs, goal) in zip(axes[0], cases):
-        for c in COLUMNS:
-            r = runs[c]
-            ax.plot(r.t, 1e3 * np.linalg.norm(r.ee - goal, axis=1), label=LABELS[c])
-        if not title.startswith("(c)"):   # (c) has no push: the water acts throughout
-            ax.axvline(rc.PUSH_START, color="k", lw=0.5)
-        ax.axhline(5.0, color="g", lw=0.5, ls="--")
-        ax.set_yscale("log")
-        ax.set_xlabel("t (s)")
-        ax.set_ylabel("|EE - goal| (mm)")
-        ax.set_title(title)
-        ax.legend()
-    fig.tight_layout()
-    os.makedirs(os.path.dirname(path), exist_ok=True)
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    from agsim_aico.figures import disturbance_errors   # the one set of figure functions
+    disturbance_errors(cases, path, push_start=rc.PUSH_START)
 
 
 def main(argv=None):

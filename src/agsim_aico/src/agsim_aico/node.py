@@ -34,7 +34,7 @@ from sensor_msgs.msg import JointState  # noqa: E402
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint  # noqa: E402
 
 from agsim_aico import AICO, arm, obstacles, planner, timing  # noqa: E402
-from agsim_aico.experiments.definitions import ARM_OPTIONS  # noqa: E402
+from agsim_aico.defaults import ARM_OPTIONS  # noqa: E402
 from agsim_aico.requests import (REACH_TOLERANCE, finite_vector, joint_start_error, judge_plan,  # noqa: E402
                                  workspace_distance)
 from agsim_msgs.srv import (PlanReach, PlanReachResponse, PlanTracking, PlanTrackingResponse,  # noqa: E402

@@ -25,9 +25,8 @@ import numpy as np
 
 from agsim_aico import arm
 from agsim_aico.control import feedback_law
+from agsim_aico.defaults import ARM_OPTIONS as OPTIONS   # the production solver defaults
 from agsim_aico.solver import AICO
-
-OPTIONS = dict(alpha=0.8, cost_tol=1e-4, x_tol=1e-3)   # the thesis reproductions' ARM_OPTIONS
 
 
 @dataclass

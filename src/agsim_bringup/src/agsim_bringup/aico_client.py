@@ -13,14 +13,15 @@ class NotSupported(Exception):
     """The node's services cannot express this problem (the caller falls back to the library)."""
 
 
-def plan(services, exp, joint_names, start):
-    """Plan ``exp`` with the AICO node (not executed by the node: the demo executes and records it)."""
-    import rospy
+def request(exp, start=None):
+    """The node's request (agsim_msgs/PlanReach or PlanTracking) for catalogue experiment ``exp`` from
+    ``start`` (default: the experiment's start); not executed by the node."""
     from geometry_msgs.msg import Point
-    t = REACH if exp.kind == "reach" else TRACK
-    if t not in services:
-        raise NotSupported(f"no {t} service among {sorted(services)}")
-    proxy, Req = ros_io.service_proxy(services[t], t)
+    if exp.kind == "reach":
+        from agsim_msgs.srv import PlanReachRequest as Req
+    else:
+        from agsim_msgs.srv import PlanTrackingRequest as Req
+    start = exp.start if start is None else start
     req = Req()
     req.h = float(exp.h)
     req.H_diag = [] if exp.H is None else [float(v) for v in exp.H]
@@ -34,6 +35,17 @@ def plan(services, exp, joint_names, start):
     else:
         req.reference = [Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in exp.reference]
         req.rho = float(exp.rho_track)
+    return req
+
+
+def plan(services, exp, joint_names, start):
+    """Plan ``exp`` with the AICO node (not executed by the node: the demo executes and records it)."""
+    import rospy
+    t = REACH if exp.kind == "reach" else TRACK
+    if t not in services:
+        raise NotSupported(f"no {t} service among {sorted(services)}")
+    proxy, _ = ros_io.service_proxy(services[t], t)
+    req = request(exp, start)
     t0 = time.time()
     try:
         res = proxy(req)

@@ -45,42 +45,18 @@ def finite_difference_velocities(t, q):
 
 
 def aico_library_plan(exp, robot, **options):
-    """Solve the experiment's AICO problem in-process with the agsim_aico library (no node needed).
-
-    Uses agsim_aico.arm's problem builders and the experiments' solver options where they exist (the
-    same problem as the node and ``rosrun agsim_aico experiments``), else a bare EE-position problem.
-    """
+    """Solve the experiment's AICO problem in-process with the agsim_aico library (no node needed): the
+    catalogue's problem and solver options (agsim_aico.experiments.catalogue), as ``rosrun agsim_aico
+    experiments`` solves it."""
     from agsim_aico.solver import AICO
-
-    from agsim_bringup.experiments import START
-    H = None if exp.H is None else np.diag(np.asarray(exp.H, float))
-    try:
-        from agsim_aico import arm
-        try:
-            from agsim_aico.experiments.definitions import ARM_OPTIONS
-        except ImportError:
-            ARM_OPTIONS = {}
-        if exp.kind == "reach":
-            prob = arm.reach_problem(robot, exp.goal, T=exp.T, h=exp.h, H=H, rho_path=exp.rho_path,
-                                     rho_final=exp.rho_final, q0=START)
-        else:
-            prob = arm.tracking_problem(robot, exp.reference, h=exp.h, H=H, rho=exp.rho_track, q0=START)
-        opts = {**ARM_OPTIONS, **options}
-        source = "agsim_aico library (in-process, agsim_aico.arm problem)"
-    except ImportError:
-        from agsim_aico.arm_model import ArmKinematicModel
-        from agsim_aico.arm_tasks import EndEffectorPosition
-        from agsim_aico.problem import Problem
-        model = ArmKinematicModel.from_robot(robot, h=exp.h, H=H)
-        prob = Problem(model, START, exp.T).add(EndEffectorPosition(robot), exp.targets(), exp.precisions())
-        opts = options
-        source = "agsim_aico library (in-process, bare problem)"
+    prob = exp.problem(robot, obstacles=False)
     t0 = time.perf_counter()
-    res = AICO(prob, **opts).solve()
+    res = AICO(prob, **{**exp.options, **options}).solve()
     wall = time.perf_counter() - t0
     X = np.asarray(res.trajectory)
     t = exp.h * np.arange(len(X))
     # iteration 0: the cost of the initial trajectory (q_t = q_0, the cold start), then one entry per sweep
     c0 = float(prob.cost(np.tile(prob.x0, (prob.T + 1, 1)))[0])
-    return Plan("aico", source, list(robot.joint_names), t, X, finite_difference_velocities(t, X), None, wall,
-                res.solve_time, [c0] + list(res.cost_history), float(res.cost), bool(res.converged), res.summary())
+    return Plan("aico", "agsim_aico library (in-process, the catalogue's problem)", list(robot.joint_names), t, X,
+                finite_difference_velocities(t, X), None, wall, res.solve_time, [c0] + list(res.cost_history),
+                float(res.cost), bool(res.converged), res.summary())

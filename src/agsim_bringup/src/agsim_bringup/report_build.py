@@ -2,15 +2,14 @@
 import glob
 import json
 import os
-import platform
 import re
-import time
 
 import numpy as np
 
-from agsim_bringup.experiments import experiment_order
-from agsim_bringup.record import dump_json
+from agsim_aico.experiments import catalogue
+from agsim_aico.experiments.catalogue import experiment_order
 from agsim_bringup.report import Doc, fmt
+from agsim_bringup.results import FILE, Results
 
 FINAL_ERROR_OK = 0.005      # m: "reaches the goal" in simulation
 TRACK_OK = 0.010            # m: mean tracking error for "tracks very well"
@@ -38,11 +37,13 @@ def xyz_mm(v):
 
 
 def headline(exps):
-    """Rows (experiment, thesis claim, measured, verdict) and the machine-readable checks."""
+    """Rows (experiment, thesis claim, measured, verdict) and the machine-readable checks of the experiments'
+    records {number: record} (numbers as in results.json, text, or as the catalogue's)."""
     rows, checks = [], {}
+    exps = {str(k): v for k, v in exps.items()}
 
     def runs(n):
-        return _g(exps, n, "runs", default={}) or {}
+        return _g(exps, str(n), "runs", default={}) or {}
 
     r1 = runs(1).get("aico")
     if r1:
@@ -141,10 +142,76 @@ def headline(exps):
                      f"vs RRT {mm(mr)}; RMS per axis executed AICO {xyz_mm(_g(a6, 'executed', 'path_error_rms_xyz'))}"
                      f", RRT {xyz_mm(_g(r6, 'executed', 'path_error_rms_xyz'))}", verdict])
         checks.update(exp6_aico_path_error_m=pa, exp6_rrt_path_error_m=pr)
+    d_rows, d_checks = disturbance_rows(_g(exps, "12", "cases", default={}) or {})
+    rows += d_rows
+    checks.update(d_checks)
     for n, e in sorted(exps.items(), key=lambda kv: experiment_order(kv[0])):
-        if e["errors"] and not e["runs"]:
+        if e["errors"] and not e["runs"] and not e.get("cases"):
             rows.append([str(n), e["claim"], "; ".join(e["errors"]), "failed"])
     return rows, checks
+
+
+COLUMN_NAMES = {"open": "open loop", "law": "feedback law", "rh": "receding horizon"}
+
+
+def disturbance_rows(cases):
+    """Experiment 12's headline rows (one a case) and checks, against issue 15's targets: within
+    catalogue.DISTURBANCE_FINAL_OK of the goal at the end where open loop ends >= DISTURBANCE_OPEN_OFF off
+    ((a), (c)); (b): max deviation and final error per column."""
+    rows, checks = [], {}
+    ok, off = catalogue.DISTURBANCE_FINAL_OK, catalogue.DISTURBANCE_OPEN_OFF
+    for key in sorted(cases):
+        c = cases[key]
+        cols = c.get("columns", {})
+        fin = {k: _g(cols, k, "final_error_m") for k in cols}
+        dev = {k: _g(cols, k, "max_deviation_m") for k in cols}
+        for k in cols:
+            checks[f"exp12{key}_{k}_final_error_m"] = fin[k]
+            checks[f"exp12{key}_{k}_max_deviation_m"] = dev[k]
+        meas = "; ".join(f"{COLUMN_NAMES.get(k, k)} final {mm(fin[k])}, max deviation {mm(dev[k])}" for k in cols)
+        cy = _g(cols, "rh", "cycles", default={}) or {}
+        if cy:
+            meas += (f"; receding horizon {cy.get('cycles')} cycles, {cy.get('missed')} missed, solve p95 "
+                     f"{fmt(1e3 * cy['solve_p95'] if 'solve_p95' in cy else None, 'ms')}")
+        if c.get("target") == "final":
+            o, r = fin.get("open"), fin.get("rh")
+            if o is None or r is None:
+                verdict = "failed: a column did not run"
+            elif r <= ok and o >= off:
+                verdict = (f"met: receding horizon {mm(r)} <= {mm(ok)}, open loop {mm(o)} >= {mm(off)}"
+                           + ("" if fin.get("law") is None else f"; feedback law {mm(fin['law'])}"))
+            elif r <= ok:
+                verdict = f"partly: receding horizon {mm(r)} <= {mm(ok)}, but open loop ends only {mm(o)} off"
+            else:
+                verdict = f"not met: receding horizon ends {mm(r)} off (target {mm(ok)})"
+            claim = (f"closing the loop ends within {mm(ok)} of the goal where open loop ends >= {mm(off)} off")
+        else:
+            best = min((k for k in fin if fin[k] is not None), key=lambda k: fin[k], default=None)
+            verdict = (f"reported: smallest final error {COLUMN_NAMES.get(best, best)} {mm(fin[best])}"
+                       if best else "failed: no column ran")
+            claim = "max deviation and final error per column (no target)"
+        rows.append([f"12 ({key})", f"{c.get('title', key)}: {claim}", meas, verdict])
+        checks[f"exp12{key}_verdict"] = verdict.split(":")[0]
+    return rows, checks
+
+
+def disturbance_table(cases):
+    """Experiment 12's table: one row a case and column."""
+    header = ["case", "column", "final EE error", "max deviation from the nominal EE path", "contacts",
+              "validator verdict (failed checks)", "cycles (missed)", "solve time median / p95 / max"]
+    rows = []
+    for key in sorted(cases):
+        c = cases[key]
+        for k, col in c.get("columns", {}).items():
+            cy = col.get("cycles") or {}
+            failed = ", ".join(col.get("validator_failed_checks") or [])
+            rows.append([f"({key})", COLUMN_NAMES.get(k, k), mm(col.get("final_error_m")),
+                         mm(col.get("max_deviation_m")), str(col.get("contacts")),
+                         f"{col.get('validator')}" + (f" ({failed})" if failed else ""),
+                         f"{cy['cycles']} ({cy['missed']})" if cy else "",
+                         " / ".join(fmt(1e3 * cy[x], "ms") for x in ("solve_median", "solve_p95", "solve_max"))
+                         if cy else ""])
+    return header, rows
 
 
 def obstacle_row(runs):
@@ -287,14 +354,18 @@ def metric_rows(res):
     return header, rows
 
 
-def build_report(demo, selected, total, fatal=None):
-    out = demo.out
-    exps = demo.experiments
+def build_report(results, out):
+    """Write ``results`` (results.Results) to out/results.json with its headline and checks, and the report
+    (report.md, report.html) from it; returns the three paths."""
+    exps = results.experiments
+    selected = [catalogue.get(n) for n in results.selected]
+    total, fatal = results.total_run_time_s, results.fatal
     doc = Doc("agsim demo: the thesis' Ch. V experiments in the simulator")
     rows, checks = headline(exps)
-    doc.p(f"Run {time.strftime('%Y-%m-%d %H:%M:%S %Z')} on {platform.node()} ({os.cpu_count()} cores); "
+    results.headline, results.checks = rows, checks
+    doc.p(f"Run {results.started} on {results.host} ({results.cores} cores); "
           f"total run time **{total:.1f} s** ({total / 60:.1f} min). Experiments: "
-          + ", ".join(str(e.number) for e in selected) + (" (--quick)" if demo.a.quick else "") + ".")
+          + ", ".join(str(e.number) for e in selected) + (" (--quick)" if results.quick else "") + ".")
     if fatal:
         doc.p(f"**Did not finish:** {fatal}")
     doc.h(2, "Headline: thesis claims beside the measured results")
@@ -311,7 +382,7 @@ def build_report(demo, selected, total, fatal=None):
         doc.image(first_img, os.path.basename(first_img))
     doc.h(2, "Components")
     doc.table(["component", "status", "detail"],
-              [[k, "yes" if ok else "no (missing)", d] for k, (ok, d) in demo.components.items()])
+              [[k, "yes" if c["ok"] else "no (missing)", c["detail"]] for k, c in results.components.items()])
     # ------------------------------------------------------------------ timing table
     trows = []
     for n, e in sorted(exps.items(), key=lambda kv: experiment_order(kv[0])):
@@ -329,11 +400,14 @@ def build_report(demo, selected, total, fatal=None):
                "max |EE exec - plan|", "final |EE exec - plan|", "contacts", "executed by"], trows)
     # ------------------------------------------------------------------ per experiment
     for e in selected:
-        res = exps.get(e.number)
+        res = exps.get(str(e.number))
         doc.h(2, f"Experiment {e.number}: {e.title} ({e.figures})")
-        doc.p(f"**Thesis:** {e.claim}")
+        doc.p(f"**{'Thesis' if e.kind != 'disturbance' else 'Target (issue 15)'}:** {e.claim}")
+        if e.kind == "disturbance":
+            disturbance_section(doc, e, res)
+            continue
         if e.kind == "reach":
-            doc.p(f"Start q = {list(np.round(e_start(), 4))}; goal {list(e.goal)} m; T = {e.T}, h = {e.h} s; "
+            doc.p(f"Start q = {list(np.round(e.start, 4))}; goal {list(e.goal)} m; T = {e.T}, h = {e.h} s; "
                   f"rho = {e.rho_path:g} for t < T, {e.rho_final:g} at T; H = "
                   + ("I" if e.H is None else f"diag{tuple(e.H)}") + "."
                   + (f" {e.extras['rho_final_note']}." if "rho_final_note" in e.extras else ""))
@@ -369,7 +443,7 @@ def build_report(demo, selected, total, fatal=None):
             doc.images(res["plots"])
     # ------------------------------------------------------------------ unicycle
     doc.h(2, "Unicycle (Sec. 5.2, Figs. 35-47) and agsim_aico's own figures")
-    u = demo.unicycle
+    u = results.unicycle
     if u is None:
         doc.p("Not run (--quick, --only or --no-unicycle).")
     elif not u["ok"]:
@@ -381,7 +455,7 @@ def build_report(demo, selected, total, fatal=None):
         unicycle_section(doc, u["dir"], out)
     # ------------------------------------------------------------------ workspace map
     doc.h(2, "Workspace map (agsim_sweep, issue 16)")
-    w = demo.workspace_map
+    w = results.workspace_map
     if w is None:
         doc.p("Not run (--quick, --only or --no-map).")
     elif not w["ok"]:
@@ -404,24 +478,56 @@ def build_report(demo, selected, total, fatal=None):
           "`rviz -d src/agsim_bringup/rviz/demo.rviz`.")
     doc.bullets([f"`{os.path.relpath(b, out)}` ({os.path.getsize(b) / 1e6:.1f} MB)" for b in bags]
                 + ["`results.json`: every number of this report", "`logs/`: each node's output"])
-    results = {"total_run_time_s": total, "quick": bool(demo.a.quick), "fatal": fatal,
-               "components": {k: {"ok": ok, "detail": d} for k, (ok, d) in demo.components.items()},
-               "checks": checks, "headline": rows,
-               "experiments": {str(n): {k: v for k, v in e.items()} for n, e in exps.items()},
-               "unicycle": None if u is None else {k: v for k, v in u.items() if k != "detail"},
-               "workspace_map": w}
     paths = {"md": os.path.join(out, "report.md"), "html": os.path.join(out, "report.html"),
-             "json": os.path.join(out, "results.json")}
-    dump_json(results, paths["json"])
+             "json": os.path.join(out, FILE)}
+    results.save(paths["json"])
     doc.write(paths["md"], paths["html"])
     return paths
 
 
-def e_start():
-    from agsim_bringup.experiments import START
-    return START
+def disturbance_section(doc, e, res):
+    """Experiment 12's section: the cases, the table per case and column, the figures and the RViz image."""
+    doc.p("Experiment 1's plan (the catalogue's start, goal and weights; T = 100, h = 0.1 s) executed in the "
+          "ROS-free simulator (agsim_sim.sim.Simulator: the simulator node's physics and effort controller) by "
+          "agsim_aico.receding.compare, three columns: **open loop** (the plan sent once), **feedback law** "
+          "(constrained AICO's u = o + O x closed loop every h), **receding horizon** (replanning at 10 Hz from "
+          "the measured state; it estimates the disturbance from the controller's tracking error and corrects "
+          "the GOAL by the predicted deflection of the tool). Max deviation: from the nominal plan's EE path at "
+          "the same time. Validator: `rosrun agsim_sim validate`'s verdict of each column's commanded reference "
+          "under the same disturbance (ctrl = the controller's joint goal tolerance, which no pushed arm meets).")
+    if res is None:
+        doc.p("**Not run.**")
+        return
+    cases = res.get("cases") or {}
+    for key in sorted(cases):
+        c = cases[key]
+        span = " to the end" if c["duration_s"] < 0 else f" for {fmt(c['duration_s'], 's')}"
+        what = (f"{fmt(np.linalg.norm(c['force_n']), 'N')} {list(c['force_n'])} on the tool from "
+                f"t = {fmt(c['push_start_s'], 's')}{span}" if c.get("force_n") else "no push")
+        water = (f"; water model on, level z = {fmt(c['water_level_m'], 'm')}, current {c['current_m_s']} m/s"
+                 if c.get("water") else "")
+        doc.p(f"Case {c['title']}: goal {[round(v, 4) for v in c['goal']]} m; {what}{water}; "
+              f"{fmt(c['wall_s'], 's')} wall for the three columns.")
+    if res.get("errors"):
+        doc.p("**Errors:** " + "; ".join(res["errors"]))
+    if cases:
+        h, r = disturbance_table(cases)
+        doc.table(h, r)
+        doc.p(f"Solver backend: {res.get('backend', 'auto')} (issue 15's cycle-time targets: p95 <= 50 ms with the "
+              "Python solver, <= 10 ms with the compiled core, no missed deadline at 10 Hz).")
+    for img in res.get("images", []):
+        doc.image(img, "Experiment 12 (RViz, offscreen): the final poses of the open-loop and the receding-horizon "
+                  "column of each case, every column's EE path as markers")
+    if res.get("plots"):
+        doc.images(res["plots"])
 
 
 def load_results(out):
-    with open(os.path.join(out, "results.json"), encoding="utf-8") as f:
+    """results.json of a demo output folder as a dict (what a test or a user script reads)."""
+    with open(os.path.join(out, FILE), encoding="utf-8") as f:
         return json.load(f)
+
+
+def rebuild(out):
+    """The report of a demo output folder written again from its results.json alone."""
+    return build_report(Results.load(out), out)

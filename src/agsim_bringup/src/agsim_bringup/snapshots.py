@@ -114,3 +114,51 @@ def montage(pngs, out_png, title, legend, tile=None, width=640):
                     "\n".join(lines), out_png], check=True, capture_output=True)
     os.remove(out_png + ".tmp.png")
     return out_png
+
+
+def render(stack, frames, frames_dir, prefix, out_png, title, legend):
+    """Capture ``frames`` [(label, q, markers)] in the stack's RViz and put them into one figure; the robot
+    goes back to the catalogue's start afterwards. Returns the figure's path (None without ImageMagick)."""
+    from agsim_aico.experiments.catalogue import START
+    if not stack.rviz_warm:   # a fresh RViz draws half-loaded frames at first
+        stack.set_configuration(frames[0][1])
+        stack.markers.show(frames[0][2])
+        capture(stack.rviz, os.path.join(frames_dir, "warmup.png"), settle=4.0, timeout=30.0)
+        stack.rviz_warm = True
+    pngs = capture_frames(stack.rviz, stack.markers, stack.set_configuration, frames, frames_dir, prefix)
+    stack.set_configuration(START)
+    return montage(pngs, out_png, title, legend)
+
+
+def experiment_snapshots(stack, exp, runs, fk, frames_dir, images_dir, count, log):
+    """Experiment ``exp``'s figure: the robot at ``count`` times of its snapshot planner's run (executed if
+    it was, else planned) with every planner's planned path, the executed path and the goal/reference."""
+    main = runs.get((exp.number, exp.snapshot_planner)) or next(
+        (runs[(exp.number, p)] for p in exp.planners if (exp.number, p) in runs), None)
+    if main is None:
+        return None
+    ex = main["exec"]
+    src_t, src_q = main["plan"].t, main["plan"].q
+    if ex is not None and len(ex.t):
+        # frames over the trajectory's own span (the recording also holds after the end)
+        keep = ex.t <= min(ex.t[-1], main["plan"].t[-1]) + 1e-6
+        src_t, src_q = ex.t[keep], ex.q[keep]
+    paths = {f"{main['planner']}_planned": (main["planner"], main["plan_ee"])}
+    keys = [main["planner"]]
+    for p in exp.planners:
+        other = runs.get((exp.number, p))
+        if other is not None and other is not main:
+            paths[f"{p}_planned"] = (p, other["plan_ee"])
+            keys.append(p)
+    if ex is not None and len(ex.t):
+        paths["executed"] = ("executed", ex.ee)
+        keys.append("executed")
+    keys += ["reference", "ee"] + (["obstacle"] if exp.obstacles else [])
+    frames = []
+    for i in frame_indices(src_t, count):
+        ms = path_markers(paths, exp.reference, exp.goal, fk(src_q[i]), obstacles=exp.obstacles)
+        frames.append((f"t = {src_t[i]:.1f} s", src_q[i], ms))
+    log(f"  RViz: {len(frames)} snapshots of the {main['planner'].upper()} run")
+    out = os.path.join(images_dir, f"exp{exp.number}_{exp.key}.png")
+    title = f"{exp.snapshot_figure}: experiment {exp.number}, {main['planner'].upper()} run"
+    return render(stack, frames, frames_dir, f"exp{exp.number}", out, title, ", ".join(LEGEND[k] for k in keys))

@@ -6,7 +6,7 @@ import types
 import numpy as np
 import pytest
 
-from agsim_bringup import experiments as X
+from agsim_aico.experiments import catalogue as X
 from agsim_bringup import metrics
 from agsim_bringup.plan import Plan, finite_difference_velocities
 from agsim_bringup.record import Execution, dump_json, run_metrics
@@ -29,7 +29,7 @@ def test_references_start_at_the_start_end_effector():
 
 def test_select_experiments():
     exps = X.arm_experiments()
-    assert [e.number for e in exps] == [1, 2, 3, "3b", 4, 5, 6]
+    assert [e.number for e in exps] == [1, 2, 3, "3b", 4, 5, 6, 12]
     assert [e.number for e in X.select(exps, quick=True)] == [3]
     assert [e.number for e in X.select(exps, ["3b"])] == ["3b"]
     assert [e.number for e in X.select(exps, ["1", "track_sine"])] == [1, 4]
@@ -229,7 +229,7 @@ def test_browser_check_finds_a_broken_image_in_a_generated_report(tmp_path):
     import shutil
     if not any(shutil.which(b) for b in ("chromium", "chromium-browser", "google-chrome")):
         pytest.skip("no chromium")
-    from agsim_bringup import plots
+    from agsim_aico import figures as plots
     from agsim_sweep.browser import check_page
     good = plots.cost_curves(str(tmp_path / "good.png"), [("a", [3.0, 2.0, 1.0])])
     doc = Doc("t")

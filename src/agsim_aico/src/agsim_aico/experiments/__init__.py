@@ -1,1 +1,1 @@
-"""The thesis' Ch. V experiments (definitions, runs, plots). See ``definitions`` for every parameter."""
+"""The thesis' Ch. V experiments (catalogue, definitions, runs). See ``definitions`` for every parameter."""

@@ -1,9 +1,11 @@
 """Every experiment of Ch. V with its parameters (arm_gantry_facts.md), as functions returning a run.
 
-Arm-gantry (Sec. 5.1): T = 100, h = 0.1 s (10 s motions; the thesis gives neither). With B = h I and
-H = I the control cost is sum |dq/h|^2, so the terminal error at rho_T = 1e3 scales with 1/h^2:
-h = 0.05 s ends 6 mm from the goal (and 48 mm with experiment 2's H), h = 0.1 s 1.6 mm; joint speeds
-stay below 0.2 m/s and 0.3 rad/s, far inside the limits (1 m/s gantry, 2.97-6.98 rad/s arm).
+Arm-gantry (Sec. 5.1): the experiments' start, goal, references, weights and solver options are the
+catalogue's (agsim_aico.experiments.catalogue, which the demo reads too). T = 100, h = 0.1 s (10 s
+motions; the thesis gives neither). With B = h I and H = I the control cost is sum |dq/h|^2, so the
+terminal error at rho_T = 1e3 scales with 1/h^2: h = 0.05 s ends 6 mm from the goal (and 48 mm with
+experiment 2's H), h = 0.1 s 1.6 mm; joint speeds stay below 0.2 m/s and 0.3 rad/s, far inside the
+limits (1 m/s gantry, 2.97-6.98 rad/s arm).
 
 Unicycle (Sec. 5.2): h = 0.01 s, H = 1, Q = diag(1e-6, 1e-6, 0, 1e-6), start (-100, 20, 0, 100).
 Obstacle fields (not given in the thesis; rows (cx, cy, radius), safety distance eps = 2 m) go
@@ -16,12 +18,13 @@ import time
 
 import numpy as np
 
-from agsim_aico import arm, unicycle
+from agsim_aico import unicycle
+from agsim_aico.experiments import catalogue
 from agsim_aico.solver import AICO, solve_hard
 
-ARM_T, ARM_H = 100, 0.1
-ARM_OPTIONS = dict(alpha=0.8, cost_tol=1e-4, x_tol=1e-3)
-H_NON_UNIFORM = np.diag([10.0, 5.0, 1, 1, 1, 1, 1, 1, 1])
+ARM_T, ARM_H = catalogue.REACH_T, catalogue.REACH_H
+ARM_OPTIONS = catalogue.OPTIONS          # the reproductions' solver options (bench and tests read this name)
+H_NON_UNIFORM = np.diag(catalogue.H_NONUNIFORM)
 UNI_START = np.array([-100.0, 20.0, 0.0, 100.0])
 UNI_OPTIONS = dict(alpha=1.0, max_sweeps=60)
 EPS = 2.0
@@ -43,26 +46,27 @@ def timed(solver, init=None):
 
 
 # ---- arm-gantry ----------------------------------------------------------------------------------
-def arm_reach(robot, H=None, T=ARM_T, h=ARM_H, **options):
-    """Experiments 1 (H = I) and 2 (H = diag(10, 5, 1, ...)): reach the thesis goal."""
-    prob = arm.reach_problem(robot, robot.config.goal_position, T=T, h=h, H=H)
-    return prob, timed(AICO(prob, **{**ARM_OPTIONS, **options}))
+def arm_run(robot, exp, **options):
+    """The catalogue experiment ``exp`` (catalogue.ArmExperiment) solved: (problem, result)."""
+    prob = exp.problem(robot)
+    return prob, timed(AICO(prob, **{**exp.options, **options}))
 
 
 def exp1(robot):
-    return arm_reach(robot)
+    """Experiment 1 (H = I): reach the thesis goal."""
+    return arm_run(robot, catalogue.get(1))
 
 
 def exp2(robot):
-    return arm_reach(robot, H=H_NON_UNIFORM)
+    """Experiment 2 (H = diag(10, 5, 1, ...)): reach the thesis goal."""
+    return arm_run(robot, catalogue.get(2))
 
 
-def arm_track(robot, shape, T=ARM_T, h=ARM_H, **options):
+def arm_track(robot, shape, **options):
     """Experiments 4 (``shape='sinusoid'``) and 5 (``'ellipse'``): rho = 1e4 at every t."""
-    p0 = robot.fk(robot.config.named_states["thesis_start"])
-    ref = arm.sinusoid_reference(p0, T) if shape == "sinusoid" else arm.ellipse_reference(p0, T)
-    prob = arm.tracking_problem(robot, ref, h=h)
-    return prob, timed(AICO(prob, **{**ARM_OPTIONS, **options})), ref
+    exp = catalogue.get(4 if shape == "sinusoid" else 5)
+    prob, res = arm_run(robot, exp, **options)
+    return prob, res, exp.reference
 
 
 # ---- unicycle ----------------------------------------------------------------------------------

@@ -8,8 +8,8 @@ import time
 import numpy as np
 
 from agsim_aico import feedback_law, rollout, timing
+from agsim_aico import figures as plots
 from agsim_aico.experiments import definitions as d
-from agsim_aico.experiments import plots
 
 NAMES = ["arm1", "arm2", "arm4", "arm5", "uni7", "uni8", "uni9", "uni10", "uni11", "uni_claims"]
 
@@ -50,11 +50,13 @@ class Runner:
 
     def arm1(self):
         prob, res = self.cached("arm1", lambda: d.exp1(self.robot))
-        goal = np.asarray(self.robot.config.goal_position)
+        goal = d.catalogue.get(1).goal
         P = self._ee(res.trajectory)
-        plots.ee_path_3d(self.png("fig18_arm1_ee_path"), "Fig. 18: end-effector path, target reaching (H = I)",
-                         [("AICO", P, "b-")], [("start", P[0], "o"), ("goal", goal, "*")])
-        plots.cost_over_sweeps(self.png("fig19_arm1_cost"), "Fig. 19: trajectory cost over sweeps", res)
+        t = np.arange(prob.T + 1) * prob.model.h
+        plots.ee_paths(self.png("fig18_arm1_ee_path"), "Fig. 18: end-effector path, target reaching (H = I)",
+                       [("AICO", t, P, "b-")], goal=goal, start=P[0])
+        plots.cost_curves(self.png("fig19_arm1_cost"), [("AICO, H = I", res.cost_history)],
+                          "Fig. 19: trajectory cost over sweeps", first=1)
         law = feedback_law(prob, res)
         Xc, _ = rollout(prob.model, prob.x0, law)
         self.rows.append(_row("arm1 reach H=I", prob, res, np.linalg.norm(P[-1] - goal),
@@ -63,15 +65,14 @@ class Runner:
     def arm2(self):
         p1, r1 = self.cached("arm1", lambda: d.exp1(self.robot))
         prob, res = self.cached("arm2", lambda: d.exp2(self.robot))
-        goal = np.asarray(self.robot.config.goal_position)
+        goal = d.catalogue.get(2).goal
         P1, P2 = self._ee(r1.trajectory), self._ee(res.trajectory)
-        plots.ee_path_3d(self.png("fig21_arm2_ee_paths"), "Fig. 21: end-effector paths, uniform vs non-uniform H",
-                         [("H = I", P1, "b-"), ("H = diag(10,5,1,..)", P2, "r-")],
-                         [("start", P1[0], "o"), ("goal", goal, "*")])
         t = np.arange(prob.T + 1) * prob.model.h
-        runs = [("H = I", r1.trajectory), ("H = diag(10,5,1,..)", res.trajectory)]
-        plots.joints_compare(self.png("fig22_arm2_gantry_joints"), "Fig. 22: XY-gantry joints", t, runs, [0, 1])
-        plots.joints_compare(self.png("fig23_arm2_arm_joints"), "Fig. 23: arm joints", t, runs, list(range(2, 9)))
+        plots.ee_paths(self.png("fig21_arm2_ee_paths"), "Fig. 21: end-effector paths, uniform vs non-uniform H",
+                       [("H = I", t, P1, "b-"), ("H = diag(10,5,1,..)", t, P2, "r-")], goal=goal, start=P1[0])
+        runs = [("H = I", t, r1.trajectory, None), ("H = diag(10,5,1,..)", t, res.trajectory, None)]
+        plots.joints(self.png("fig22_arm2_gantry_joints"), runs, [0, 1], "Fig. 22: XY-gantry joints")
+        plots.joints(self.png("fig23_arm2_arm_joints"), runs, list(range(2, 9)), "Fig. 23: arm joints")
         g = [float(np.abs(r.trajectory[-1, :2] - r.trajectory[0, :2]).sum()) for r in (r1, res)]
         self.rows.append(_row("arm2 reach H=diag(10,5,1..)", prob, res, np.linalg.norm(P2[-1] - goal),
                               gantry_travel_m=round(g[1], 4), gantry_travel_H_I_m=round(g[0], 4)))
@@ -80,9 +81,10 @@ class Runner:
         prob, res, ref = d.arm_track(self.robot, shape)
         P = self._ee(res.trajectory)
         t = np.arange(prob.T + 1) * prob.model.h
-        plots.ee_path_3d(self.png(figs[0]), f"{title}: end-effector path",
-                         [("reference", ref, "r--"), ("AICO", P, "b-")])
-        plots.axes_compare(self.png(figs[1]), f"{title}: reference vs tracked", t, ref, P)
+        plots.ee_paths(self.png(figs[0]), f"{title}: end-effector path", [("AICO", t, P, "b-")], reference=ref,
+                       ref_t=t)
+        plots.reference_axes(self.png(figs[1]), f"{title}: reference vs tracked", t, ref,
+                             [("tracked (AICO)", t, P, "b-")])
         err = np.linalg.norm(P - ref, axis=1)
         # the plan as sent (timing.time_tracking) against the validator's static checks; forward differences
         # on the reference's clock (what aico_node sent before) as the baseline
