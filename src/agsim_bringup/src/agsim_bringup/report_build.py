@@ -355,14 +355,23 @@ def metric_rows(res):
 
 
 def build_report(results, out):
-    """Write ``results`` (results.Results) to out/results.json with its headline and checks, and the report
-    (report.md, report.html) from it; returns the three paths."""
+    """Write ``results`` (results.Results) to out/results.json with its headline and checks, then the report
+    (report.md, report.html) from that file's record (what a later ``rebuild`` reads); returns the paths."""
+    paths = {"md": os.path.join(out, "report.md"), "html": os.path.join(out, "report.html"),
+             "json": os.path.join(out, FILE)}
+    results.headline, results.checks = headline(results.experiments)
+    results.save(paths["json"])
+    write_report(Results.load(paths["json"]), out, paths)
+    return paths
+
+
+def write_report(results, out, paths):
+    """report.md and report.html of a saved results record."""
     exps = results.experiments
     selected = [catalogue.get(n) for n in results.selected]
     total, fatal = results.total_run_time_s, results.fatal
     doc = Doc("agsim demo: the thesis' Ch. V experiments in the simulator")
-    rows, checks = headline(exps)
-    results.headline, results.checks = rows, checks
+    rows = results.headline
     doc.p(f"Run {results.started} on {results.host} ({results.cores} cores); "
           f"total run time **{total:.1f} s** ({total / 60:.1f} min). Experiments: "
           + ", ".join(str(e.number) for e in selected) + (" (--quick)" if results.quick else "") + ".")
@@ -478,11 +487,7 @@ def build_report(results, out):
           "`rviz -d src/agsim_bringup/rviz/demo.rviz`.")
     doc.bullets([f"`{os.path.relpath(b, out)}` ({os.path.getsize(b) / 1e6:.1f} MB)" for b in bags]
                 + ["`results.json`: every number of this report", "`logs/`: each node's output"])
-    paths = {"md": os.path.join(out, "report.md"), "html": os.path.join(out, "report.html"),
-             "json": os.path.join(out, FILE)}
-    results.save(paths["json"])
     doc.write(paths["md"], paths["html"])
-    return paths
 
 
 def disturbance_section(doc, e, res):

@@ -24,9 +24,12 @@ def view_of(exp):
 
 
 def new_record(exp):
-    """An experiment's results record, before anything ran."""
-    return {"number": exp.number, "key": exp.key, "title": exp.title, "figures": exp.figures, "claim": exp.claim,
-            "runs": {}, "errors": [], "images": [], "plots": [], "shared": {}}
+    """An experiment's results record, before anything ran (experiment 12 adds its cases, disturbance.run)."""
+    rec = {"number": exp.number, "key": exp.key, "title": exp.title, "figures": exp.figures, "claim": exp.claim,
+           "runs": {}, "errors": [], "images": [], "plots": [], "shared": {}}
+    if exp.kind == "disturbance":
+        rec["cases"] = {}
+    return rec
 
 
 class ExperimentRunner:
