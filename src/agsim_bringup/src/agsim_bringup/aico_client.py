@@ -1,6 +1,4 @@
 """Client of the AICO node's plan services (agsim_msgs/PlanReach, agsim_msgs/PlanTracking), found by type."""
-import time
-
 import numpy as np
 
 from agsim_bringup import ros_io
@@ -40,26 +38,15 @@ def request(exp, start=None):
 
 def plan(services, exp, joint_names, start):
     """Plan ``exp`` with the AICO node (not executed by the node: the demo executes and records it)."""
-    import rospy
     t = REACH if exp.kind == "reach" else TRACK
     if t not in services:
         raise NotSupported(f"no {t} service among {sorted(services)}")
-    proxy, _ = ros_io.service_proxy(services[t], t)
-    req = request(exp, start)
-    t0 = time.time()
-    try:
-        res = proxy(req)
-    except rospy.ServiceException as e:
-        raise RuntimeError(f"{services[t]} failed: {e}") from None
-    wall = time.time() - t0
+    res, wall = ros_io.call_service(services[t], t, request(exp, start))
     if not res.success and not len(res.trajectory.points):
         raise RuntimeError(f"AICO node: {res.status}: {res.message}")
-    names, tt, q, qd, qdd = ros_io.trajectory_arrays(res.trajectory)
-    idx = [names.index(n) for n in joint_names]
-    p = Plan("aico", f"aico_node {services[t]}", list(joint_names), tt, q[:, idx],
-             None if qd is None else qd[:, idx], None if qdd is None else qdd[:, idx], wall,
-             float(res.solve_time), [], float(res.cost), res.status == "converged",
-             f"{res.status} ({res.message}); sweeps {res.sweeps}")
+    tt, q, qd, qdd = ros_io.trajectory_in_order(res.trajectory, joint_names)
+    p = Plan("aico", f"aico_node {services[t]}", list(joint_names), tt, q, qd, qdd, wall, float(res.solve_time), [],
+             float(res.cost), res.status == "converged", f"{res.status} ({res.message}); sweeps {res.sweeps}")
     p.extras = {"sweeps": int(res.sweeps), "node_success": bool(res.success)}
     if exp.kind == "reach":
         p.extras["node_final_ee_error"] = float(res.final_ee_error)

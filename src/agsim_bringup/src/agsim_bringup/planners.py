@@ -1,6 +1,5 @@
 """The demo's two planning clients: AICO (aico_node's services, the library in-process as a fallback) and
 RRT (the planning node's PlanToPosition / PlanCartesianPath). Both return a Plan (agsim_bringup.plan)."""
-import time
 
 from agsim_bringup import aico_client, ros_io
 from agsim_bringup.plan import Plan, aico_library_plan
@@ -54,7 +53,7 @@ class RrtPlanner:
         if t not in services:
             raise RuntimeError(f"no {t} service (planning_node missing)")
         names = self.stack.names
-        proxy, Req = ros_io.service_proxy(services[t], t)
+        _, Req = ros_io.service_proxy(services[t], t)
         req = Req()
         req.start_state = ros_io.joint_state_msg(names, exp.start)
         req.planner = self.planner
@@ -68,21 +67,12 @@ class RrtPlanner:
             req.waypoints = [Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in exp.reference[1:]]
             req.eef_step = 0.01
             req.min_fraction = 0.9
-        import rospy
-        t0 = time.time()
-        try:
-            res = proxy(req)
-        except rospy.ServiceException as e:
-            raise RuntimeError(f"{services[t]} failed: {e}") from None
-        wall = time.time() - t0
+        res, wall = ros_io.call_service(services[t], t, req)
         if not res.success:
             raise RuntimeError(f"RRT planning failed: {res.message}")
-        jn, tt, q, qd, qdd = ros_io.trajectory_arrays(res.trajectory)
-        idx = [jn.index(n) for n in names]
         label = f"planning_node {services[t]} ({req.planner}{', not simplified' if raw else ''})"
-        plan = Plan("rrt_raw" if raw else "rrt", label, list(names), tt, q[:, idx],
-                    None if qd is None else qd[:, idx], None if qdd is None else qdd[:, idx], wall,
-                    float(res.planning_time), [], float("nan"), True, res.message)
+        plan = Plan("rrt_raw" if raw else "rrt", label, list(names), *ros_io.trajectory_in_order(res.trajectory, names),
+                    wall, float(res.planning_time), [], float("nan"), True, res.message)
         plan.extras = {"ee_path_length_node": res.ee_path_length, "joint_path_length": res.joint_path_length}
         if hasattr(res, "fraction"):
             plan.extras["fraction"] = res.fraction

@@ -121,6 +121,26 @@ def trajectory_arrays(msg):
     return names, t, q, qd, qdd
 
 
+def trajectory_in_order(msg, names):
+    """(t, q, qd or None, qdd or None) of a JointTrajectory message, joints in the order ``names``."""
+    jn, t, q, qd, qdd = trajectory_arrays(msg)
+    idx = [jn.index(n) for n in names]
+    return (t,) + tuple(None if a is None else a[:, idx] for a in (q, qd, qdd))
+
+
+def call_service(name, type_name, req):
+    """Call the service ``name`` (of ``type_name``) with ``req``: (response, wall time s); a failed call
+    raises RuntimeError naming the service."""
+    import rospy
+    proxy, _ = service_proxy(name, type_name)
+    t0 = time.time()
+    try:
+        res = proxy(req)
+    except rospy.ServiceException as e:
+        raise RuntimeError(f"{name} failed: {e}") from None
+    return res, time.time() - t0
+
+
 class SimClient:
     """The simulator node's control services: reset, pause, step. Execution is agsim_sim.executor's."""
 
