@@ -69,7 +69,9 @@ def run(exp, res, robot, stack, runner, dirs, backend, log, checkpoint):
     from agsim_aico import receding as rc
     res["cases"] = {}
     cases, nominals = [], {}
-    res["backend"] = backend
+    from agsim_aico import compiled
+    res["backend"] = backend + (f" ({'the compiled core' if compiled.available() else 'numpy: no compiled core'})"
+                                if backend == "auto" else "")
     for case in exp.cases:
         checkpoint()
         goal = case.goal_position()

@@ -67,6 +67,17 @@ def read_bag(path, joint_names, fk, action="/arm_gantry_controller/follow_joint_
     return t, q, ee, result, contact_msgs, sorted(pairs), counts
 
 
+def reference_times(plan, ref, h):
+    """How a plan is held against a tracking reference: (reference times, time scale, pointwise). A plan
+    with one waypoint per reference point (AICO's, timed within the limits by agsim_aico.timing.time_tracking:
+    the reference's clock with ramps and a constant lag) is compared waypoint k to point k, its execution
+    at the waypoints' times; a planner with its own timing (RRT's Cartesian path) at the same fraction of
+    its duration (scale)."""
+    tref = h * np.arange(len(ref))
+    scale = tref[-1] / plan.t[-1] if plan.t[-1] > 0 else 1.0
+    return tref, scale, plan.planner == "aico" and len(plan.t) == len(ref)
+
+
 def run_metrics(exp, plan, execution, fk, velocity_limit=None):
     """Numbers of one run (plan + execution) for the report; all plain floats/lists (JSON-able)."""
     out = {}
@@ -94,11 +105,10 @@ def run_metrics(exp, plan, execution, fk, velocity_limit=None):
         out["planned"]["final_error_m"] = float(np.linalg.norm(pee[-1] - exp.goal))
     else:
         ref = exp.reference
-        tref = exp.h * np.arange(len(ref))
-        # a planner with its own timing (RRT's Cartesian path) is compared at the same fraction of its duration
-        scale = tref[-1] / plan.t[-1] if plan.t[-1] > 0 else 1.0
+        tref, scale, pointwise = reference_times(plan, ref, exp.h)
         out["planned"]["time_scale_to_reference"] = float(scale)
-        at = metrics.interp_at(plan.t * scale, pee, tref)
+        out["planned"]["compared"] = "waypoint k to reference point k" if pointwise else "at the same fraction of time"
+        at = pee if pointwise else metrics.interp_at(plan.t * scale, pee, tref)
         te = metrics.tracking_error(at, ref)
         ne = metrics.nearest_path_error(pee, ref)
         out["planned"].update(tracking_rms_xyz=te["rms"].tolist(), tracking_max_xyz=te["max"].tolist(),
@@ -131,9 +141,8 @@ def run_metrics(exp, plan, execution, fk, velocity_limit=None):
             x["final_error_m"] = float(np.linalg.norm(e.ee[-1] - exp.goal))
         else:
             ref = exp.reference
-            tref = exp.h * np.arange(len(ref))
-            scale = tref[-1] / plan.t[-1] if plan.t[-1] > 0 else 1.0
-            at = metrics.interp_at(e.t * scale, e.ee, tref)
+            tref, scale, pointwise = reference_times(plan, ref, exp.h)
+            at = metrics.interp_at(e.t, e.ee, plan.t) if pointwise else metrics.interp_at(e.t * scale, e.ee, tref)
             te = metrics.tracking_error(at, ref)
             ne = metrics.nearest_path_error(e.ee[e.t <= plan.t[-1] + 1e-9], ref)
             x.update(tracking_rms_xyz=te["rms"].tolist(), tracking_max_xyz=te["max"].tolist(),

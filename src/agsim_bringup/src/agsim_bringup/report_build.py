@@ -383,9 +383,12 @@ def write_report(results, out, paths):
           "states) to the goal or to the reference's last point. 'planned' is the planner's trajectory, 'executed' "
           "what the pybullet simulator's effort joint-trajectory controller did with it (recorded with rosbag). "
           "Verdict thresholds: reaching = executed final error < 5 mm; tracking = mean error < 10 mm in the plan "
-          "and in the simulator ('partly' when only the plan). Tracking errors are taken at the reference's "
-          "times; a run with its own timing (RRT's Cartesian path) is compared at the same fraction of its "
-          "duration. 'distance to the reference path' ignores timing (nearest reference point).")
+          "and in the simulator ('partly' when only the plan). Tracking errors: AICO's plan has one waypoint per "
+          "reference point (aico_node times it within the limits, on the reference's clock with ramps and a "
+          "constant lag: agsim_aico.timing.time_tracking) and is compared point for point, its execution at the "
+          "waypoints' times; a run with its own timing (RRT's Cartesian path) is compared at the same fraction of "
+          "its duration. 'distance to the reference path' ignores timing (nearest reference point). Experiment "
+          "12's verdicts are issue 15's targets.")
     first_img = next((img for n in sorted(exps, key=experiment_order) for img in exps[n]["images"]), None)
     if first_img:
         doc.image(first_img, os.path.basename(first_img))

@@ -158,6 +158,24 @@ def test_tracking_metrics():
     assert "executed" not in m
 
 
+def test_tracking_metrics_hold_a_retimed_plan_point_for_point():
+    """AICO's tracking plan retimed with ramps and a lag (aico_node's timing.time_tracking) is compared
+    waypoint k to reference point k, its execution at the waypoints' times; RRT's own timing by fraction."""
+    e5 = X.get(5)
+    n = e5.T + 1
+    t = 1.1 * e5.h * np.arange(n) + 0.3 * np.sin(np.linspace(0, np.pi, n))     # slower and not uniform
+    q = np.zeros((n, 9))
+    q[:, :3] = e5.reference
+    plan = Plan("aico", "test", ["j%d" % i for i in range(9)], t, q)
+    ex = Execution("sim", t + 0.0, q + 0.001, e5.reference + 0.001, True, 0)
+    m = run_metrics(e5, plan, ex, fake_fk)
+    assert m["planned"]["tracking_mean_m"] == pytest.approx(0.0, abs=1e-12)
+    assert m["planned"]["compared"] == "waypoint k to reference point k"
+    assert m["executed"]["tracking_mean_m"] == pytest.approx(np.sqrt(3) * 0.001, rel=1e-6)
+    rrt = run_metrics(e5, Plan("rrt", "test", plan.joint_names, t, q), None, fake_fk)
+    assert rrt["planned"]["tracking_mean_m"] > 0.01     # the same points at their own times, compared by fraction
+
+
 def test_report_markdown_and_html(tmp_path):
     png = tmp_path / "images" / "a.png"
     png.parent.mkdir()
