@@ -13,6 +13,10 @@ wait for the action servers), ~state_wait (3 s wall: how long a request without 
 the controller's constraints/goal_time),
 ~reach_tolerance (agsim_aico.requests.REACH_TOLERANCE, 5 mm: a planned final error above it reports
 status not_reached).
+Costs are in physical units (agsim_aico.arm.reach / arm.track: H in s, path and tracking precisions per
+second and m^2, the goal precision per m^2), so T and h change the resolution, not the answer; a request
+with per_step = true uses the thesis' per-step form (arm.reach_problem / arm.tracking_problem), as the
+reproductions do.
 Bad requests get success = false, status invalid_request and a message naming the field. ``success``
 means "reached within ~reach_tolerance and every limit respected" (agsim_aico.requests.judge_plan: the
 solver's hard constraints, the velocity limit and agsim_sim.validate's static checks of the timed plan);
@@ -84,6 +88,15 @@ class AicoNode:
                           "pass start explicitly")
         return np.clip(q, self.robot.lower, self.robot.upper), None
 
+    def start_and_H(self, req, err):
+        """The request's start and control weights once its own fields passed (``err`` None):
+        (q0, H, None), else (None, None, the first reason)."""
+        if err:
+            return None, None, err
+        q0, err = self.start_state(req.start)
+        H, e = (None, None) if err else self.H(req.H_diag)
+        return q0, H, err or e
+
     def H(self, H_diag):
         if not len(H_diag):
             return None, None
@@ -106,16 +119,18 @@ class AicoNode:
             far = workspace_distance(self.robot, goal)
             if far > 0:
                 err = f"goal: unreachable, {far:.2f} m beyond the arm's reach from any gantry position"
-        q0, e2 = self.start_state(req.start) if err is None else (None, None)
-        H, e3 = self.H(req.H_diag) if err is None and e2 is None else (None, None)
-        err = err or e2 or e3
+        q0, H, err = self.start_and_H(req, err)
         if err:
             return self.refuse(resp, err)
-        rho_path = 1e-3 if req.rho_path < 0 else req.rho_path
-        rho_final = 1e3 if req.rho_final <= 0 else req.rho_final
         budget = self.time_budget if req.time_budget <= 0 else req.time_budget
-        prob = arm.reach_problem(self.robot, goal, T=T, h=h, H=H, rho_path=rho_path, rho_final=rho_final, q0=q0,
-                                 obstacles=self.obstacles)
+        if req.per_step:   # the thesis' per-step form (5.1.3), as its reproductions use
+            prob = arm.reach_problem(self.robot, goal, T=T, h=h, H=H, q0=q0, obstacles=self.obstacles,
+                                     rho_path=1e-3 if req.rho_path < 0 else req.rho_path,
+                                     rho_final=1e3 if req.rho_final <= 0 else req.rho_final)
+        else:              # physical units: T and h set the resolution, not the answer
+            prob = arm.reach(self.robot, goal, duration=T * h, h=h, H=H, q0=q0, obstacles=self.obstacles,
+                             path_weight=arm.PATH_WEIGHT if req.rho_path < 0 else req.rho_path,
+                             goal_weight=arm.GOAL_WEIGHT if req.rho_final <= 0 else req.rho_final)
         plan = planner.plan_reach(self.robot, goal, problem=prob, tolerance=self.reach_tol, time_budget=budget,
                                   obstacles=self.obstacles)
         resp.final_ee_error = float(plan.final_ee_error)
@@ -143,14 +158,14 @@ class AicoNode:
             far = max(workspace_distance(self.robot, p) for p in ref)
             if far > 0:
                 err = f"reference: unreachable, a point lies {far:.2f} m beyond the arm's reach"
-        q0, e2 = self.start_state(req.start) if err is None else (None, None)
-        H, e3 = self.H(req.H_diag) if err is None and e2 is None else (None, None)
-        err = err or e2 or e3
+        q0, H, err = self.start_and_H(req, err)
         if err:
             return self.refuse(resp, err)
-        rho = 1e4 if req.rho <= 0 else req.rho
         budget = self.time_budget if req.time_budget <= 0 else req.time_budget
-        prob = arm.tracking_problem(self.robot, ref, h=h, H=H, rho=rho, q0=q0)
+        if req.per_step:
+            prob = arm.tracking_problem(self.robot, ref, h=h, H=H, rho=1e4 if req.rho <= 0 else req.rho, q0=q0)
+        else:
+            prob = arm.track(self.robot, ref, h=h, H=H, weight=arm.TRACKING_WEIGHT if req.rho <= 0 else req.rho, q0=q0)
         res = AICO(prob, **ARM_OPTIONS, time_budget=budget).solve()
         X = res.trajectory
         P = np.array([self.robot.fk(q) for q in X])
