@@ -60,6 +60,7 @@ def test_the_aico_experiments_the_demo_and_the_node_read_the_same_problem(robot)
     req = aico_client.request(e1)
     assert np.allclose(req.start, THESIS_START) and np.allclose([req.goal.x, req.goal.y, req.goal.z], THESIS_GOAL)
     assert (req.T, req.h, req.rho_path, req.rho_final, list(req.H_diag)) == (100, 0.1, 1e-3, 1e3, [])
+    assert req.per_step     # the catalogue's weights are the thesis' per-step ones
     assert list(aico_client.request(C.get(2)).H_diag) == [10.0, 5.0, 1, 1, 1, 1, 1, 1, 1]
     tr = aico_client.request(C.get(5))
     assert np.allclose([tr.reference[0].x, tr.reference[0].y, tr.reference[0].z], START_EE_CHECK, atol=1e-4)
