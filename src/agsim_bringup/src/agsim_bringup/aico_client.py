@@ -1,6 +1,4 @@
 """Client of the AICO node's plan services (agsim_msgs/PlanReach, agsim_msgs/PlanTracking), found by type."""
-import time
-
 import numpy as np
 
 from agsim_bringup import ros_io
@@ -13,14 +11,15 @@ class NotSupported(Exception):
     """The node's services cannot express this problem (the caller falls back to the library)."""
 
 
-def plan(services, exp, joint_names, start):
-    """Plan ``exp`` with the AICO node (not executed by the node: the demo executes and records it)."""
-    import rospy
+def request(exp, start=None):
+    """The node's request (agsim_msgs/PlanReach or PlanTracking) for catalogue experiment ``exp`` from
+    ``start`` (default: the experiment's start); not executed by the node."""
     from geometry_msgs.msg import Point
-    t = REACH if exp.kind == "reach" else TRACK
-    if t not in services:
-        raise NotSupported(f"no {t} service among {sorted(services)}")
-    proxy, Req = ros_io.service_proxy(services[t], t)
+    if exp.kind == "reach":
+        from agsim_msgs.srv import PlanReachRequest as Req
+    else:
+        from agsim_msgs.srv import PlanTrackingRequest as Req
+    start = exp.start if start is None else start
     req = Req()
     req.h = float(exp.h)
     req.H_diag = [] if exp.H is None else [float(v) for v in exp.H]
@@ -35,20 +34,20 @@ def plan(services, exp, joint_names, start):
     else:
         req.reference = [Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in exp.reference]
         req.rho = float(exp.rho_track)
-    t0 = time.time()
-    try:
-        res = proxy(req)
-    except rospy.ServiceException as e:
-        raise RuntimeError(f"{services[t]} failed: {e}") from None
-    wall = time.time() - t0
+    return req
+
+
+def plan(services, exp, joint_names, start):
+    """Plan ``exp`` with the AICO node (not executed by the node: the demo executes and records it)."""
+    t = REACH if exp.kind == "reach" else TRACK
+    if t not in services:
+        raise NotSupported(f"no {t} service among {sorted(services)}")
+    res, wall = ros_io.call_service(services[t], t, request(exp, start))
     if not res.success and not len(res.trajectory.points):
         raise RuntimeError(f"AICO node: {res.status}: {res.message}")
-    names, tt, q, qd, qdd = ros_io.trajectory_arrays(res.trajectory)
-    idx = [names.index(n) for n in joint_names]
-    p = Plan("aico", f"aico_node {services[t]}", list(joint_names), tt, q[:, idx],
-             None if qd is None else qd[:, idx], None if qdd is None else qdd[:, idx], wall,
-             float(res.solve_time), [], float(res.cost), res.status == "converged",
-             f"{res.status} ({res.message}); sweeps {res.sweeps}")
+    tt, q, qd, qdd = ros_io.trajectory_in_order(res.trajectory, joint_names)
+    p = Plan("aico", f"aico_node {services[t]}", list(joint_names), tt, q, qd, qdd, wall, float(res.solve_time), [],
+             float(res.cost), res.status == "converged", f"{res.status} ({res.message}); sweeps {res.sweeps}")
     p.extras = {"sweeps": int(res.sweeps), "node_success": bool(res.success)}
     if exp.kind == "reach":
         p.extras["node_final_ee_error"] = float(res.final_ee_error)

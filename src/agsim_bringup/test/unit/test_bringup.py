@@ -6,7 +6,7 @@ import types
 import numpy as np
 import pytest
 
-from agsim_bringup import experiments as X
+from agsim_aico.experiments import catalogue as X
 from agsim_bringup import metrics
 from agsim_bringup.plan import Plan, finite_difference_velocities
 from agsim_bringup.record import Execution, dump_json, run_metrics
@@ -29,7 +29,7 @@ def test_references_start_at_the_start_end_effector():
 
 def test_select_experiments():
     exps = X.arm_experiments()
-    assert [e.number for e in exps] == [1, 2, 3, "3b", 4, 5, 6]
+    assert [e.number for e in exps] == [1, 2, 3, "3b", 4, 5, 6, 12]
     assert [e.number for e in X.select(exps, quick=True)] == [3]
     assert [e.number for e in X.select(exps, ["3b"])] == ["3b"]
     assert [e.number for e in X.select(exps, ["1", "track_sine"])] == [1, 4]
@@ -158,6 +158,24 @@ def test_tracking_metrics():
     assert "executed" not in m
 
 
+def test_tracking_metrics_hold_a_retimed_plan_point_for_point():
+    """AICO's tracking plan retimed with ramps and a lag (aico_node's timing.time_tracking) is compared
+    waypoint k to reference point k, its execution at the waypoints' times; RRT's own timing by fraction."""
+    e5 = X.get(5)
+    n = e5.T + 1
+    t = 1.1 * e5.h * np.arange(n) + 0.3 * np.sin(np.linspace(0, np.pi, n))     # slower and not uniform
+    q = np.zeros((n, 9))
+    q[:, :3] = e5.reference
+    plan = Plan("aico", "test", ["j%d" % i for i in range(9)], t, q)
+    ex = Execution("sim", t + 0.0, q + 0.001, e5.reference + 0.001, True, 0)
+    m = run_metrics(e5, plan, ex, fake_fk)
+    assert m["planned"]["tracking_mean_m"] == pytest.approx(0.0, abs=1e-12)
+    assert m["planned"]["compared"] == "waypoint k to reference point k"
+    assert m["executed"]["tracking_mean_m"] == pytest.approx(np.sqrt(3) * 0.001, rel=1e-6)
+    rrt = run_metrics(e5, Plan("rrt", "test", plan.joint_names, t, q), None, fake_fk)
+    assert rrt["planned"]["tracking_mean_m"] > 0.01     # the same points at their own times, compared by fraction
+
+
 def test_report_markdown_and_html(tmp_path):
     png = tmp_path / "images" / "a.png"
     png.parent.mkdir()
@@ -229,7 +247,7 @@ def test_browser_check_finds_a_broken_image_in_a_generated_report(tmp_path):
     import shutil
     if not any(shutil.which(b) for b in ("chromium", "chromium-browser", "google-chrome")):
         pytest.skip("no chromium")
-    from agsim_bringup import plots
+    from agsim_aico import figures as plots
     from agsim_sweep.browser import check_page
     good = plots.cost_curves(str(tmp_path / "good.png"), [("a", [3.0, 2.0, 1.0])])
     doc = Doc("t")
