@@ -49,7 +49,10 @@ class DemoObstacleTest(unittest.TestCase):
         runs = self.exp()["runs"]
         for planner in ("aico", "rrt"):
             r = runs[planner]
-            self.assertGreater(r["planned"]["clearance_m"], 0.0, planner)
+            # clearance_m is the link-sphere cover's (agsim_aico.obstacles), a lower bound of the true one by at
+            # most 0.118 r (link radius r <= 0.1 m): RRT checks the exact primitives, with no margin, so its
+            # collision-free plan may read a few mm below 0 there; AICO's plan keeps MARGIN on the spheres
+            self.assertGreater(r["planned"]["clearance_m"], 0.0 if planner == "aico" else -0.012, planner)
             if planner == "aico":   # AICO keeps a margin; RRT's plan is only collision-free, so the tracking
                 self.assertGreater(r["executed"]["clearance_m"], 0.0, planner)   # error may graze the probe
             self.assertTrue(r["executed"]["success"], r["executed"].get("error_string"))

@@ -18,13 +18,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from agsim_aico import arm
+from agsim_aico.defaults import ARM_OPTIONS
 from agsim_aico.requests import REACH_TOLERANCE, judge_plan
 from agsim_aico.solver import AICO, solve_hard
 from agsim_aico.timing import retime_for_robot
 
-#: solver options of the user-facing planner: the thesis reproductions' ARM_OPTIONS, and alpha recovers
-#: after a good sweep (with obstacles a few rising sweeps would otherwise leave alpha too small to finish)
-OPTIONS = dict(alpha=0.8, cost_tol=1e-4, x_tol=1e-3, alpha_recovery=1.5)
+#: solver options of the user-facing planner: the production defaults (agsim_aico.defaults), and alpha
+#: recovers after a good sweep (with obstacles a few rising sweeps would otherwise leave alpha too small)
+OPTIONS = dict(ARM_OPTIONS, alpha_recovery=1.5)
 RESTARTS = 8
 IK_SEED = 0
 

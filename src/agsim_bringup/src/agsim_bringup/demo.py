@@ -161,8 +161,8 @@ def main(argv=None):
         if demo_ is not None and demo_.group.starting:   # mid-spawn: ProcessGroup.start raises once registered
             demo_.group.deferred_signal = signum
             return
-        if demo_ is not None:
-            demo_.interrupted = True
+        # not marked interrupted here: if library code swallows this KeyboardInterrupt (rospy's transport
+        # catches everything while it reads), Demo.checkpoint raises it again at the next log line
         raise KeyboardInterrupt(f"signal {signum}")
 
     for sig in (signal.SIGTERM, signal.SIGINT, signal.SIGHUP):   # also when started with SIGINT ignored (&)

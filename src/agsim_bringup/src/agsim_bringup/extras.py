@@ -48,7 +48,7 @@ def run_workspace_map(out, plots_dir, engine_name, log):
     t0 = time.time()
     try:
         res = outputs.small_workspace_map(png, n=(4, 2, 3), z=(outputs.WATER_Z, 1.6), x=(0.6, 3.4), y=(-2.5, -1.6),
-                                          T=30, h=0.1, serial=serial, out_dir=out_dir)
+                                          T=100, h=0.1, serial=serial, out_dir=out_dir)
     except Exception as e:   # noqa: BLE001 - reported; the report still gets written
         log(f"workspace map FAILED: {e}")
         return {"ok": False, "detail": f"{type(e).__name__}: {e}", "engine": engine}

@@ -475,7 +475,8 @@ def write_report(results, out, paths):
     else:
         doc.p(f"`agsim_sweep.outputs.small_workspace_map`: {w['goals']} goals on a 4 x 2 x 3 grid over the tank "
               f"(x 0.6-3.4 m, y -2.5 to -1.6 m, z 1.15-1.6 m: {w['in_water']} of them below the rim z = 1.286 m, in "
-              "the water), each planned with AICO (T = 30, h = 0.1 s), executed in the ROS-free simulator loop and "
+              "the water), each planned as aico_node plans a reach (agsim_aico.planner.plan_reach: T = 100, h = 0.1 s, "
+              "IK-seed restarts when the cold solve misses), executed in the ROS-free simulator loop and "
               f"validated; engine {w['engine']}. **{w['succeeded']}/{w['goals']} goals succeed** "
               f"({w['in_water_succeeded']}/{w['in_water']} in the water), {w['failed']} failed jobs; "
               f"{w['wall_time_s']:.1f} s in all (sweep {w['sweep_wall_s']:.1f} s). Table and part files in "

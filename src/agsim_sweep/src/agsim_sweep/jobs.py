@@ -68,7 +68,7 @@ def plan_aico(model, goal, start, opts):
     ``single`` (default: one cold solve)."""
     import dataclasses
     from agsim_aico import arm
-    from agsim_aico.experiments.definitions import ARM_OPTIONS
+    from agsim_aico.defaults import ARM_OPTIONS
     from agsim_aico.solver import AICO
     from agsim_aico.timing import retime_for_robot
     goal = np.asarray(goal, float)
