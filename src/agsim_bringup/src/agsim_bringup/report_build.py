@@ -503,7 +503,13 @@ def disturbance_section(doc, e, res):
           "the measured state; it estimates the disturbance from the controller's tracking error and corrects "
           "the GOAL by the predicted deflection of the tool). Max deviation: from the nominal plan's EE path at "
           "the same time. Validator: `rosrun agsim_sim validate`'s verdict of each column's commanded reference "
-          "under the same disturbance (ctrl = the controller's joint goal tolerance, which no pushed arm meets).")
+          "under the same disturbance. Every column FAILs, for reasons the three share: they keep the thesis' "
+          "timing (AICO's one step per h from rest, with no ramp: the gantry's first 0.1 s needs ~5.7 m/s^2 "
+          "against its 1 m/s^2 limit, hence the acceleration and torque checks), joint_s starts on its limit "
+          "and the controller's spline between waypoints on the limit passes it by ~2e-5 rad (position; the "
+          "validator's controller check then refuses the recorded reference), and a pushed arm stays outside "
+          "the controller's joint goal tolerance. The plans aico_node sends are retimed (agsim_aico.timing) and "
+          "pass; closing the loop on the retimed plan is left for later.")
     if res is None:
         doc.p("**Not run.**")
         return
