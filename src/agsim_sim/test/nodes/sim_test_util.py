@@ -1,4 +1,6 @@
 """Helpers shared by the agsim_sim rostest nodes (imported from the same folder)."""
+import time
+
 import actionlib
 import numpy as np
 import rospy
@@ -84,6 +86,17 @@ class SimClient:
     def q(self):
         msg = self.js
         return np.array([msg.position[msg.name.index(n)] for n in NAMES])
+
+    def q_after(self, stamp, wall_timeout=10.0):
+        """Joint positions from a /joint_states message stamped at or after ``stamp`` (sim time): the latest
+        message received may be older than the clock when the simulation runs many times faster than real
+        time (bounded wall wait)."""
+        deadline = time.monotonic() + wall_timeout
+        while self.js is None or self.js.header.stamp < stamp:
+            if time.monotonic() > deadline:
+                raise RuntimeError(f"no /joint_states stamped after {stamp.to_sec():.3f} s within {wall_timeout} s")
+            time.sleep(0.005)
+        return self.q()
 
     def reset(self, q):
         r = self.reset_srv(name=[], position=list(q))

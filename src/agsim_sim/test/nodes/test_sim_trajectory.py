@@ -84,8 +84,7 @@ class TestSimTrajectory(unittest.TestCase):
             self.assertEqual(state, GoalStatus.SUCCEEDED, f"{joint}: {res.error_string}")
             # success comes at the first stop inside the tolerance (as in ros_controllers); the y
             # carriage (thesis gains: zeta ~0.1) still rings a little: settled means 2 s (sim) later
-            rospy.sleep(2.0)
-            err = np.abs(self.sim.q() - q1)
+            err = np.abs(self.sim.q_after(rospy.Time.now() + rospy.Duration(2.0)) - q1)
             self.assertLess(err[i], goal_tol[joint], f"{joint} did not settle: error {err[i]:.4g}")
 
     def test_3_contact_with_tank_wall(self):
