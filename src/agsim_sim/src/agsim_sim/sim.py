@@ -215,13 +215,29 @@ class Simulator:
                 and type(ctrl) is JointTrajectoryController and type(ad) is EffortAdapter
                 and ad.pid.i_error.dtype == float and ad.pid.i_error.flags.c_contiguous and self._gains_same())
 
-    def _trajectory_arrays(self, traj):
-        if self._traj_arrays[0] is not traj:
-            blocks = traj._blocks
-            c = np.ascontiguousarray(np.concatenate([b[0] for b in blocks]), dtype=float)
-            p1 = np.ascontiguousarray(np.concatenate([b[2] for b in blocks]), dtype=float)
-            self._traj_arrays = (traj, (np.ascontiguousarray(traj.starts, dtype=float),
-                                        np.ascontiguousarray(traj.ends, dtype=float), c, p1))
+    def _trajectory_arrays(self, traj, t0, t1):
+        """(starts, ends, coefs, p1) of the segments the loop can reach between times t0 and t1: the one active
+        at t0 up to the last one starting by t1 (the loop picks the last segment starting at or before now, so
+        the window samples as the whole trajectory does there). Views of the trajectory's arrays, copied only
+        where the window spans its two blocks: a 100 000-point goal is never concatenated in the loop."""
+        st = traj.starts
+        i0 = max(int(np.searchsorted(st, t0, side="right")) - 1, 0)
+        i1 = max(int(np.searchsorted(st, t1, side="right")), i0 + 1)
+        key = (traj, i0, i1)
+        if self._traj_arrays[0] != key:
+            nh = traj._nh
+            parts = [(b, lo - off, hi - off) for b, off, lo, hi in
+                     ((traj._blocks[0], 0, i0, min(i1, nh)),
+                      (traj._blocks[-1] if len(traj._blocks) > 1 else None, nh, max(i0, nh), i1)) if hi > lo]
+            if len(parts) == 1:
+                (c, _, p1), lo, hi = parts[0]
+                c, p1 = c[lo:hi], p1[lo:hi]
+            else:
+                c = np.concatenate([b[0][lo:hi] for b, lo, hi in parts])
+                p1 = np.concatenate([b[2][lo:hi] for b, lo, hi in parts])
+            self._traj_arrays = (key, (np.ascontiguousarray(st[i0:i1], dtype=float),
+                                       np.ascontiguousarray(traj.ends[i0:i1], dtype=float),
+                                       np.ascontiguousarray(c, dtype=float), np.ascontiguousarray(p1, dtype=float)))
         return self._traj_arrays[1]
 
     def _tolerance_arrays(self, tol):
@@ -243,7 +259,7 @@ class Simulator:
                 self._step_python(1)
                 left -= 1
                 continue
-            starts, ends, coefs, p1 = self._trajectory_arrays(ctrl.traj)
+            starts, ends, coefs, p1 = self._trajectory_arrays(ctrl.traj, self.t, self.t + (left + 1) * self.dt)
             goal = ctrl.goal
             if goal is not None:
                 pos, vel = self._tolerance_arrays(ctrl.tol)

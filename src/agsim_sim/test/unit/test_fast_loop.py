@@ -100,3 +100,30 @@ def test_fast_true_requires_the_module(monkeypatch):
     monkeypatch.setattr(simmod, "_loop", None)
     with pytest.raises(RuntimeError, match="_loop"):
         simmod.Simulator(model=MODEL, fast=True)
+
+
+def test_replacement_onto_a_long_trajectory_matches_reference():
+    """A 2000-point trajectory replaced mid-motion (the join keeps the running segments and references the
+    new ones as a second block): the compiled loop reads windows of both blocks, never a concatenation,
+    and samples as the Python loop does across the join and the block border."""
+    goal = _goal()
+    t, p, v, a = min_jerk(START, goal, 4.0, 2000)
+    t2, p2, v2, a2 = min_jerk(goal, START, 6.0, 1500)
+    out = []
+    for fast in (False, True):
+        sim = simmod.Simulator(model=MODEL, fast=fast)
+        try:
+            sim.reset(START)
+            sim.controller.command(tj.JointTrajectory.from_arrays(CFG.joint_names, t, p, v, a), sim.t, sim.q)
+            rec = []
+            for k in range(4000):
+                if k == 1500:   # replaced 0.25 s ahead: the running segments stay until then
+                    new = tj.JointTrajectory.from_arrays(CFG.joint_names, t2, p2, v2, a2, stamp=sim.t + 0.25)
+                    sim.controller.command(new, sim.t, sim.q)
+                sim.step(1 if k % 7 else 13)
+                rec.append(np.r_[sim.q, sim.controller.q_des])
+            out.append(np.array(rec))
+        finally:
+            sim.close()
+    assert np.max(np.abs(out[0][:, 9:] - START)) > 0.1   # it moved
+    assert np.max(np.abs(out[1] - out[0])) <= TIGHT
