@@ -10,28 +10,20 @@ again from results.json alone is the same.
 """
 import math
 import os
-import shutil
-import subprocess
-import tempfile
-import unittest
+import sys
 
 import rostest
 
-from agsim_bringup.report_build import load_results, rebuild
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from demo_test_util import DemoRun  # noqa: E402
+
+from agsim_bringup.report_build import rebuild  # noqa: E402
 
 
-class DemoDisturbanceTest(unittest.TestCase):
-    @classmethod
-    def setUpClass(cls):
-        cls.out = tempfile.mkdtemp(prefix="agsim_demo_12_")
-        cls.proc = subprocess.run(["rosrun", "agsim_bringup", "demo", "--only", "12", "--no-images", "--out", cls.out],
-                                  capture_output=True, text=True, timeout=400)
-        cls.log = cls.proc.stdout[-6000:] + cls.proc.stderr[-4000:]
-        cls.results = load_results(cls.out) if os.path.exists(os.path.join(cls.out, "results.json")) else None
-
-    @classmethod
-    def tearDownClass(cls):
-        shutil.rmtree(cls.out, ignore_errors=True)
+class DemoDisturbanceTest(DemoRun):
+    ARGS = ("--only", "12", "--no-images")
+    PREFIX = "agsim_demo_12_"
+    TIMEOUT = 400
 
     def final(self, case, column):
         self.assertIsNotNone(self.results, "no results.json:\n" + self.log)

@@ -8,31 +8,21 @@ clear of it, AICO by its 5 cm safety margin (agsim_aico.arm.CLEARANCE, a hard re
 within 5 mm of the goal in the simulator; the obstacles are cleared afterwards (an empty world).
 """
 import os
-import shutil
-import subprocess
-import tempfile
-import unittest
+import sys
 
 import rostest
 
-from agsim_bringup.report_build import load_results
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from demo_test_util import DemoRun  # noqa: E402
 
 FINAL_ERROR = 0.005
 MARGIN = 0.05
 
 
-class DemoObstacleTest(unittest.TestCase):
-    @classmethod
-    def setUpClass(cls):
-        cls.out = tempfile.mkdtemp(prefix="agsim_demo_3b_")
-        cls.proc = subprocess.run(["rosrun", "agsim_bringup", "demo", "--only", "3b", "--no-images", "--out", cls.out],
-                                  capture_output=True, text=True, timeout=270)
-        cls.log = cls.proc.stdout[-6000:] + cls.proc.stderr[-4000:]
-        cls.results = load_results(cls.out) if os.path.exists(os.path.join(cls.out, "results.json")) else None
-
-    @classmethod
-    def tearDownClass(cls):
-        shutil.rmtree(cls.out, ignore_errors=True)
+class DemoObstacleTest(DemoRun):
+    ARGS = ("--only", "3b", "--no-images")
+    PREFIX = "agsim_demo_3b_"
+    TIMEOUT = 270
 
     def exp(self):
         self.assertIsNotNone(self.results, "no results.json:\n" + self.log)

@@ -9,31 +9,21 @@ bag, report.md/report.html/results.json exist, the RViz figure was captured, and
 headless Chromium without a broken image or a script error.
 """
 import os
-import shutil
-import subprocess
-import tempfile
-import unittest
+import sys
 
 import rostest
 
-from agsim_bringup.report_build import load_results
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from demo_test_util import DemoRun  # noqa: E402
 
 FINAL_ERROR = 0.005
 PATH_SLACK = 0.001
 
 
-class DemoQuickTest(unittest.TestCase):
-    @classmethod
-    def setUpClass(cls):
-        cls.out = tempfile.mkdtemp(prefix="agsim_demo_quick_")
-        cls.proc = subprocess.run(["rosrun", "agsim_bringup", "demo", "--quick", "--out", cls.out],
-                                  capture_output=True, text=True, timeout=270)
-        cls.log = cls.proc.stdout[-6000:] + cls.proc.stderr[-4000:]
-        cls.results = load_results(cls.out) if os.path.exists(os.path.join(cls.out, "results.json")) else None
-
-    @classmethod
-    def tearDownClass(cls):
-        shutil.rmtree(cls.out, ignore_errors=True)
+class DemoQuickTest(DemoRun):
+    ARGS = ("--quick",)
+    PREFIX = "agsim_demo_quick_"
+    TIMEOUT = 270
 
     def run_of(self, planner):
         self.assertIsNotNone(self.results, "no results.json:\n" + self.log)
