@@ -357,11 +357,17 @@ class TestJTC(unittest.TestCase):
         ramps to 0 without reversing) and ...WithDelayStopZero (0: desired = the measured position at once)."""
         t = traj_msg()
         t.points = t.points[:1]
-        t.points[0].time_from_start = rospy.Duration(4.0)
+        # x +0.4 m in 16 s, from and to rest (the peer's speed, 4x the duration): the stop, sent near the middle,
+        # must reach the simulator before the end, 8 s of sim time later (a fraction of a second of wall time
+        # when the simulation runs as fast as possible)
+        p = list(t.points[0].positions)
+        p[X] = u.START[X] + 0.4
+        t.points[0].positions = p
+        t.points[0].time_from_start = rospy.Duration(16.0)
         t.points[0].velocities = [0.0] * 9
         self.sim.client.send_goal(u.goal_msg(t))
         self.wait_until_moving()
-        rospy.sleep(2.0)
+        rospy.sleep(7.0)
         del self.states[:]
         q_at = self.sim.q()
         self.publish(JointTrajectory())
