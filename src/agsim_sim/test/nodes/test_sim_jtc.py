@@ -160,9 +160,13 @@ class TestJTC(unittest.TestCase):
         self.assertEqual(list(r.name), u.NAMES)
         for f in (r.position, r.velocity, r.acceleration):
             self.assertEqual(len(f), 9)
-        self.publish(traj_msg())
+        self.publish(traj_msg(SLOW))   # slow: the states below are taken while it moves, on a fast simulation too
         self.wait_until_moving()
         s = self.fresh_state()
+        for _ in range(200):            # a state of the motion's fast part (the first segment starts from rest)
+            if abs(s.desired.velocities[X]) > 0.01:
+                break
+            s = self.fresh_state()
         r = self.query(s.header.stamp)
         np.testing.assert_allclose(r.position, s.desired.positions, atol=1e-12)
         np.testing.assert_allclose(r.velocity, s.desired.velocities, atol=1e-12)
