@@ -67,6 +67,27 @@ struct Term {
   std::vector<int> points;  // TANK: segment indices
 };
 
+/// Options of the outer loop (solver.AICO.solve's stopping rules, damping, time budget).
+struct LoopOptions {
+  double alpha = 1.0, alpha_min = 1.0 / 128, alpha_recovery = 1.0, cost_tol = 1e-5, x_tol = 1e-4;
+  int max_sweeps = 50, min_sweeps = 2, flat_sweeps = 3;
+  bool adaptive = true, warm = false, linear = false, identity_A = false;
+  double t0 = 0.0;                  // perf_counter() at the start of the solve
+  double time_budget = -1.0;        // s; < 0: none
+};
+
+/// What the outer loop returns: the history, the stop and the best sweep (its arrays are in the best buffers).
+struct LoopOut {
+  std::vector<double> hist, times, alphas, best_parts;
+  int sweeps = 0, repeats = 0, best_sweep = 0, flat = 0;
+  bool has_best = false;
+  double best_cost = 0.0, rel = 0.0, dx = 0.0, alpha = 1.0;
+  // 0 converged (cost and x), 1 converged (flat cost), 2 sweep budget, 3 time budget between sweeps,
+  // 4 time budget inside a sweep, 5 numerical failure inside a sweep (message), 6 non-finite belief
+  int stop = 2;
+  std::string message;
+};
+
 /// The solver's kernels on the numpy arrays; ``create`` picks fixed-size Eigen types for n = 9 (the arm)
 /// and n = 4 (the unicycle), dynamic ones (at most NMAX) otherwise.
 class Sweeper {
@@ -114,6 +135,13 @@ class Sweeper {
   virtual void bind(double* Sinv, double* sinv, double* Vinv, double* vinv, double* R, double* r, double* A,
                     double* a, double* B, double* Winv, double* E, double* ET, double* AtE, double* b,
                     double* xhat) = 0;
+
+  /// Buffers of the best-sweep snapshot (b, Sinv, sinv, Vinv, vinv, R, r, xhat), copied into on a new best.
+  virtual void bind_best(double* b, double* Sinv, double* sinv, double* Vinv, double* vinv, double* R, double* r,
+                         double* xhat) = 0;
+  /// solver.AICO.solve's whole sweep loop (after its set-up): warm-start messages, sweeps, cost, stopping
+  /// rules, adaptive damping, best-sweep snapshot, time budget.
+  virtual LoopOut solve_loop(const LoopOptions& o) = 0;
 
   // -- kernels (solver.py's _linearize, _tasks, _bwd, _forward_sweep, _backward_sweep)
   virtual void linearize(int t) = 0;

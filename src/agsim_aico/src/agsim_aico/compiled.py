@@ -13,6 +13,8 @@ user's Python task, callable disturbances, n > 12) runs on the numpy path unchan
 the solver's own arrays, so the outer loop (stopping rules, adaptive damping, best-sweep snapshot,
 result) is literally the numpy path's. The numpy path and ``naive.py`` are its test oracles.
 """
+import time
+
 import numpy as np
 
 from agsim_aico import solver as _solver
@@ -29,6 +31,7 @@ except ImportError as e:  # not built (a source checkout without catkin_make): n
 else:
     IMPORT_ERROR = None
 
+_BEST = ("b", "Sinv", "sinv", "Vinv", "vinv", "R", "r", "xhat")  # the best-sweep snapshot (solver._snapshot)
 _ARRAYS = ("Sinv", "sinv", "Vinv", "vinv", "R", "r", "A", "a", "B", "Winv", "E", "ET", "AtE", "b", "xhat")
 
 
@@ -143,15 +146,24 @@ class _CompiledCost:
         self._problem, self._core = problem, core
         self._names = [t.task.name for t in problem.terms]
         self._linear = bool(getattr(problem.model, "linear", False))
+        self._memo = None
 
     def __getattr__(self, name):
         return getattr(self._problem, name)
+
+    def memo(self, X, vals):
+        """Remember the C++ cost terms ``vals`` of X (the best sweep's, computed in the loop) for one cost(X)."""
+        self._memo = (X, vals)
 
     def cost(self, X):
         X = np.ascontiguousarray(X, dtype=float)
         if X.shape != (self._problem.T + 1, self._problem.model.n):
             return self._problem.cost(X)
-        _, vals = self._core.cost(X, self._linear)
+        memo, self._memo = self._memo, None
+        if memo is not None and np.array_equal(memo[0], X):
+            vals = memo[1]
+        else:
+            _, vals = self._core.cost(X, self._linear)
         parts, k, ts = {}, 0, None
         for i, (name, term) in enumerate(zip(self._names, self._problem.terms)):
             if i in self._core.python_terms:  # Problem.cost's own formula
@@ -205,6 +217,77 @@ class CompiledAICO(_solver.AICO):
         res = super()._result(*args)
         res.solver_backend = "compiled"
         return res
+
+    # -- the whole solve in one C++ call -----------------------------------------------------------
+    def solve(self, init=None):
+        """solver.AICO.solve with its sweep loop (stopping rules, damping, best-sweep snapshot, time budget)
+        in one ``_core.Sweeper.solve_loop`` call; problems with a cost term evaluated in numpy (pairwise
+        terms) keep the numpy outer loop around the compiled sweeps."""
+        if self.core.python_terms:
+            return super().solve(init)
+        P, opt = self.problem, self.opt
+        m, T, n = P.model, P.T, P.model.n
+        self.T, self.n = T, n
+        self.t0 = time.perf_counter()
+        self.deadline = None if opt.time_budget is None else self.t0 + opt.time_budget
+        self.linear = bool(getattr(m, "linear", False)) and m.u_lower is None
+        N = T + 1
+        Z3, Z2 = (lambda: np.zeros((N, n, n))), (lambda: np.zeros((N, n)))
+        self.Sinv, self.Vinv, self.R, self.A, self.Winv, self.E, self.ET, self.AtE = (Z3() for _ in range(8))
+        self.B = np.zeros((N, n, m.m))
+        self.sinv, self.vinv, self.r, self.a, self.b, self.xhat = (Z2() for _ in range(6))
+        self.rhs = np.zeros((n, n + 1))
+        self.repeats, self.alpha = 0, float(opt.alpha)
+        self.Sinv[0] = opt.s0_precision * np.eye(n)
+        self.sinv[0] = opt.s0_precision * P.x0
+        self.b[0] = self.xhat[0] = P.x0
+        warm = init is not None
+        if warm:
+            X0 = np.asarray(init, float)
+            if X0.shape != (N, n) or not np.all(np.isfinite(X0)):
+                raise ValueError(f"init must be a finite ({N}, {n}) trajectory")
+            self.xhat[1:] = self.b[1:] = self._clamp(X0[1:])
+        else:
+            self.xhat[1:] = P.x0
+        self._linearize(np.arange(N))
+        A0, eye = self.A[0], np.eye(n)
+        self.identity_A = self.linear and (np.array_equal(A0, eye) or np.allclose(A0, eye)) and not np.any(self.a)
+        best = {k: np.empty_like(getattr(self, k)) for k in _BEST}
+        self.core.bind_best(*(best[k] for k in _BEST))
+        out = self.core.solve_loop(
+            float(opt.alpha), float(opt.alpha_min), float(opt.alpha_recovery), float(opt.cost_tol), float(opt.x_tol),
+            int(opt.max_sweeps), int(opt.min_sweeps), int(opt.flat_sweeps), bool(opt.adaptive_damping), warm,
+            bool(self.linear), bool(self.identity_A), self.t0, -1.0 if opt.time_budget is None else float(opt.time_budget))
+        self.repeats, self.alpha, sweeps = out["repeats"], out["alpha"], out["sweeps"]
+        hist, times, alphas = out["hist"], out["times"], out["alphas"]
+        status, reason = "not_converged", ""
+        rel, dx, stop = out["rel"], out["dx"], out["stop"]
+        if stop == 0:
+            status, reason = "converged", f"relative cost change {rel:.2g} < {opt.cost_tol:g} and trajectory change {dx:.2g}"
+        elif stop == 1:
+            status = "converged"
+            reason = (f"cost flat: relative cost change < {opt.cost_tol:g} for {out['flat']} sweeps "
+                      f"(last {rel:.2g}; trajectory change {dx:.2g})")
+        elif stop == 2:
+            reason = (f"sweep budget {opt.max_sweeps} exhausted: relative cost change {rel:.2g}, "
+                      f"trajectory change {dx:.2g}")
+        elif stop == 3:
+            reason = f"time budget {opt.time_budget:g} s exhausted after {sweeps} sweeps"
+        elif stop == 4:
+            reason = f"time budget {opt.time_budget:g} s exhausted during sweep {sweeps + 1}"
+        elif stop == 5:
+            reason = f"numerical failure in sweep {sweeps + 1}: {out['message']}"
+        else:
+            reason = f"numerical failure in sweep {sweeps} (non-finite belief)"
+        if out["has_best"]:
+            best["cost"], best["sweep"] = out["best_cost"], out["best_sweep"]
+            if out["best_parts"]:  # the cost of clamp(best b), as _result evaluates it
+                self.problem.memo(self._clamp(best["b"]), out["best_parts"])
+        else:  # failed inside the first sweep
+            best = self._snapshot(np.inf)
+        if hist and best["cost"] < hist[-1] * (1 - 1e-9):
+            reason += f"; returned the best sweep ({best.get('sweep', 0)}, cost {best['cost']:.6g}), not the last"
+        return self._result(best, hist, times, alphas, sweeps, status, reason)
 
     # -- the kernels ------------------------------------------------------------------------------
     def _linearize(self, ts):

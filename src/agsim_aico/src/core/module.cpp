@@ -153,6 +153,63 @@ PYBIND11_MODULE(_core, m) {
                    ptr(xhat, "xhat", nv));
           },
           "Work in place on the solver's arrays (they must stay alive and C-contiguous while bound)")
+      .def(
+          "bind_best",
+          [](Sweeper& s, Arr b, Arr Sinv, Arr sinv, Arr Vinv, Arr vinv, Arr R, Arr r, Arr xhat) {
+            const py::ssize_t N = s.T() + 1, n = s.n();
+            const py::ssize_t nn = N * n * n, nv = N * n;
+            s.bind_best(ptr(b, "b", nv), ptr(Sinv, "Sinv", nn), ptr(sinv, "sinv", nv), ptr(Vinv, "Vinv", nn),
+                        ptr(vinv, "vinv", nv), ptr(R, "R", nn), ptr(r, "r", nv), ptr(xhat, "xhat", nv));
+          },
+          "Buffers of the best-sweep snapshot (they must stay alive and C-contiguous while bound)")
+      .def(
+          "solve_loop",
+          [](Sweeper& s, double alpha, double alpha_min, double alpha_recovery, double cost_tol, double x_tol,
+             int max_sweeps, int min_sweeps, int flat_sweeps, bool adaptive, bool warm, bool linear, bool identity_A,
+             double t0, double time_budget) {
+            agsim_aico::LoopOptions o;
+            o.alpha = alpha;
+            o.alpha_min = alpha_min;
+            o.alpha_recovery = alpha_recovery;
+            o.cost_tol = cost_tol;
+            o.x_tol = x_tol;
+            o.max_sweeps = max_sweeps;
+            o.min_sweeps = min_sweeps;
+            o.flat_sweeps = flat_sweeps;
+            o.adaptive = adaptive;
+            o.warm = warm;
+            o.linear = linear;
+            o.identity_A = identity_A;
+            o.t0 = t0;
+            o.time_budget = time_budget;
+            agsim_aico::LoopOut r;
+            {
+              py::gil_scoped_release nogil;
+              r = s.solve_loop(o);
+            }
+            py::dict d;
+            d["hist"] = r.hist;
+            d["times"] = r.times;
+            d["alphas"] = r.alphas;
+            d["best_parts"] = r.best_parts;
+            d["sweeps"] = r.sweeps;
+            d["repeats"] = r.repeats;
+            d["best_sweep"] = r.best_sweep;
+            d["flat"] = r.flat;
+            d["has_best"] = r.has_best;
+            d["best_cost"] = r.best_cost;
+            d["rel"] = r.rel;
+            d["dx"] = r.dx;
+            d["alpha"] = r.alpha;
+            d["stop"] = r.stop;
+            d["message"] = r.message;
+            return d;
+          },
+          py::arg("alpha"), py::arg("alpha_min"), py::arg("alpha_recovery"), py::arg("cost_tol"), py::arg("x_tol"),
+          py::arg("max_sweeps"), py::arg("min_sweeps"), py::arg("flat_sweeps"), py::arg("adaptive"), py::arg("warm"),
+          py::arg("linear"), py::arg("identity_A"), py::arg("t0"), py::arg("time_budget"),
+          "solver.AICO.solve's sweep loop in one call (time_budget < 0: none); the best sweep's arrays go to the "
+          "bind_best buffers")
       .def("linearize",
            [](Sweeper& s, const std::vector<int>& ts) {
              for (int t : ts) s.linearize(t);

@@ -5,6 +5,7 @@
 #include <time.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace agsim_aico {
@@ -523,6 +524,114 @@ class SweeperN : public Sweeper {
     return count;
   }
 
+  // -------------------------------------------------------------------------------------------- outer loop
+  void bind_best(double* b, double* Sinv, double* sinv, double* Vinv, double* vinv, double* R, double* r,
+                 double* xhat) override {
+    best_ = {b, Sinv, sinv, Vinv, vinv, R, r, xhat};
+  }
+
+  void snapshot() {  // solver._snapshot: the current arrays into the best buffers
+    const size_t nn = static_cast<size_t>((T_ + 1) * n_ * n_), nv = static_cast<size_t>((T_ + 1) * n_);
+    const double* src[8] = {b_, Sinv_, sinv_, Vinv_, vinv_, R_, r_, xhat_};
+    const size_t len[8] = {nv, nn, nv, nn, nv, nn, nv, nv};
+    for (int k = 0; k < 8; ++k) std::copy(src[k], src[k] + len[k], best_[k]);
+  }
+
+  static double now() {
+    timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);  // = Python's time.perf_counter() on Linux
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+  }
+
+  LoopOut solve_loop(const LoopOptions& o) override {  // solver.AICO.solve from "hist, times, alphas = ..."
+    const int n = n_;
+    const size_t nv = static_cast<size_t>((T_ + 1) * n);
+    identity_model_ = o.identity_A;
+    const double deadline = o.time_budget < 0 ? INFINITY : o.t0 + o.time_budget;
+    LoopOut out;
+    double alpha = o.alpha;
+    std::vector<double> X(nv), prev_b(nv), parts;
+    auto record = [&](double c) {
+      out.hist.push_back(c);
+      out.times.push_back(now() - o.t0);
+      out.alphas.push_back(alpha);
+    };
+    auto take_best = [&](double c, int sweep) {
+      snapshot();
+      out.has_best = true;
+      out.best_cost = c;
+      out.best_parts = parts;
+      out.best_sweep = sweep;
+    };
+    if (o.warm) {  // backward messages from the warm start's linearisation, so sweep 1 starts from it
+      for (int t = 0; t <= T_; ++t) tasks(t);
+      for (int t = T_ - 1; t >= 1; --t) bwd(t, false);
+      const double c0 = cost(b_, parts, o.linear);
+      record(c0);
+      take_best(c0, 0);
+      out.best_parts.clear();  // the cost of b, not of clamp(b): _result evaluates it again
+    }
+    std::copy(b_, b_ + nv, prev_b.begin());
+    int sweeps = 0, flat = 0;
+    try {
+      while (true) {
+        out.repeats += forward_sweep(sweeps == 0 && !o.warm, alpha, o.linear, o.identity_A, deadline);
+        out.repeats += backward_sweep(alpha, o.linear, o.identity_A, deadline);
+        ++sweeps;
+        std::copy(b_, b_ + nv, X.begin());
+        bool finite = true;
+        for (int t = 0; t <= T_; ++t) clamp(X.data() + t * n);
+        for (double v : X) finite = finite && std::isfinite(v);
+        if (!finite) {
+          out.stop = 6;
+          break;
+        }
+        const double c = cost(X.data(), parts, o.linear);
+        record(c);
+        double dx = 0.0;
+        for (size_t i = 0; i < nv; ++i) dx = std::max(dx, std::abs(b_[i] - prev_b[i]));
+        std::copy(b_, b_ + nv, prev_b.begin());
+        const size_t k = out.hist.size();
+        const double rel = k > 1 ? std::abs(out.hist[k - 1] - out.hist[k - 2]) / std::max(std::abs(out.hist[k - 1]), 1e-300)
+                                 : INFINITY;
+        out.rel = rel;
+        out.dx = dx;
+        if (!out.has_best || c <= out.best_cost) {
+          take_best(c, sweeps);
+          alpha = std::min(o.alpha, alpha * o.alpha_recovery);
+        } else if (o.adaptive && c > out.best_cost * (1 + 1e-9)) {
+          alpha = std::max(alpha * 0.5, o.alpha_min);
+        }
+        flat = rel < o.cost_tol ? flat + 1 : 0;
+        out.flat = flat;
+        if (sweeps >= o.min_sweeps && rel < o.cost_tol && dx < o.x_tol) {
+          out.stop = 0;
+          break;
+        }
+        if (sweeps >= o.min_sweeps && flat >= o.flat_sweeps) {
+          out.stop = 1;
+          break;
+        }
+        if (sweeps >= o.max_sweeps) {
+          out.stop = 2;
+          break;
+        }
+        if (o.time_budget >= 0 && now() - o.t0 > o.time_budget) {
+          out.stop = 3;
+          break;
+        }
+      }
+    } catch (const TimeUp&) {
+      out.stop = 4;
+    } catch (const NotPositiveDefinite& e) {
+      out.stop = 5;
+      out.message = e.what();
+    }
+    out.sweeps = sweeps;
+    out.alpha = alpha;
+    return out;
+  }
+
   // -------------------------------------------------------------------------------------------- cost
   double cost(const double* X, std::vector<double>& parts, bool linear) override {
     const int n = n_, m = m_;
@@ -570,6 +679,7 @@ class SweeperN : public Sweeper {
   double *A_ = nullptr, *a_ = nullptr, *B_ = nullptr, *Winv_ = nullptr, *E_ = nullptr, *ET_ = nullptr;
   double *AtE_ = nullptr, *b_ = nullptr, *xhat_ = nullptr;
   std::vector<double> Rb_, rb_;  // R, r at the start of a forward sweep
+  std::array<double*, 8> best_{};  // best-sweep buffers (bind_best)
 };
 
 }  // namespace

@@ -31,12 +31,26 @@ def assert_same(prob, init=None, **opts):
     assert rc.sweeps == rn.sweeps, (rc.sweeps, rn.sweeps)
     assert rc.repeats == rn.repeats
     assert rc.status == rn.status, (rc.reason, rn.reason)
+    assert _words(rc.reason) == _words(rn.reason), (rc.reason, rn.reason)  # the same rule stopped both
+    assert rc.alpha_history == rn.alpha_history  # the same damping adaptation
+    assert len(rc.cost_history) == len(rn.cost_history) == len(rc.sweep_times)
+    np.testing.assert_allclose(rc.cost_history, rn.cost_history, rtol=1e-6)  # early unicycle sweeps: 1e-7
+    assert rc.messages.keys() == rn.messages.keys()
+    # (x_hat of linear models: it enters no message, and the two paths differ at t = 1 already on main)
+    for k in set(rn.messages) - ({"xhat"} if getattr(prob.model, "linear", False) else set()):
+        assert rel_diff(rc.messages[k], rn.messages[k]) < 1e-6, k
     assert rel_diff(rc.trajectory, rn.trajectory) < REL, rel_diff(rc.trajectory, rn.trajectory)
     assert abs(rc.cost - rn.cost) <= REL * abs(rn.cost)
     ok = np.isfinite(rn.covariances)
     assert np.array_equal(ok, np.isfinite(rc.covariances))
     assert rel_diff(rc.covariances[ok], rn.covariances[ok]) < 1e-6  # B_t^-1 of precisions up to 1e10
     return rc, rn
+
+
+def _words(reason):
+    """A reason without its numbers (the paths agree on the rule, not on the digits of 1e-9 differences)."""
+    import re
+    return re.sub(r"[-+0-9.e]+(?=[ ,;)]|$)", "#", reason)
 
 
 def random_goals(robot, k, seed=12):
@@ -213,3 +227,18 @@ def test_node_planner_problem_runs_compiled(robot):
     prob = arm.reach(robot, robot.config.goal_position)
     rc, _ = assert_same(prob, **d.ARM_OPTIONS)
     assert rc.solver_backend == "compiled"
+
+
+def test_time_budget_that_does_not_run_out_changes_nothing(robot):
+    """The C++ loop's time checks (inside sweeps and between them) do not alter a solve that has time left."""
+    prob = arm.reach_problem(robot, robot.config.goal_position, T=d.ARM_T, h=d.ARM_H)
+    rc, rn = assert_same(prob, time_budget=60.0, **d.ARM_OPTIONS)
+    assert rc.converged and rc.sweep_times == sorted(rc.sweep_times) and rc.sweep_times[-1] <= rc.solve_time
+
+
+def test_time_budget_between_sweeps_is_reported_after_the_sweep(robot):
+    """A budget that runs out at the end of a sweep: both paths stop with sweeps done and the best result."""
+    prob = arm.reach_problem(robot, robot.config.goal_position, T=d.ARM_T, h=d.ARM_H)
+    res = AICO(prob, backend="compiled", time_budget=1e-3, **d.ARM_OPTIONS).solve()
+    assert res.status == "not_converged" and "time budget" in res.reason
+    assert len(res.cost_history) == res.sweeps and np.all(np.isfinite(res.trajectory))
