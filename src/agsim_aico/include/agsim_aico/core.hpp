@@ -44,6 +44,12 @@ class Chain {
                           Jac3& J);
 
  private:
+  struct Seg {  // a segment as point_jacobian evaluates it
+    int kind = 2;  // 0 revolute, 1 prismatic, 2 fixed
+    Eigen::Matrix3d M0;
+    Eigen::Vector3d p0, o, w, d0;  // pose(0) = [M0, p0]; joint origin, unit axis; d0 = p0 - o
+  };
+  std::vector<Seg> segs_;
   KDL::Chain chain_;
   std::unique_ptr<KDL::ChainFkSolverPos_recursive> fk_;
   std::unique_ptr<KDL::ChainJntToJacSolver> jac_;

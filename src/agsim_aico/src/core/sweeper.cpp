@@ -35,6 +35,24 @@ void Chain::finish() {
   jac_ = std::make_unique<KDL::ChainJntToJacSolver>(chain_);
   q_.resize(chain_.getNrOfJoints());
   J_.resize(chain_.getNrOfJoints());
+  // the segments in the form point_jacobian evaluates: pose(q) = [R(w, q), o - R(w, q) o] pose(0)
+  segs_.clear();
+  for (unsigned i = 0; i < chain_.getNrOfSegments(); ++i) {
+    const KDL::Segment& s = chain_.getSegment(i);
+    const KDL::Joint& j = s.getJoint();
+    const KDL::Frame P0 = s.pose(0.0);
+    Seg g;
+    g.kind = j.getType() == KDL::Joint::Fixed ? 2 : (j.getType() >= KDL::Joint::TransAxis ? 1 : 0);
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) g.M0(r, c) = P0.M(r, c);
+      g.p0(r) = P0.p(r);
+      g.o(r) = j.JointOrigin()(r);
+      g.w(r) = j.JointAxis()(r);
+    }
+    if (g.kind != 2) g.w.normalize();
+    g.d0 = g.p0 - g.o;
+    segs_.push_back(g);
+  }
 }
 
 void Chain::point_jacobian_kdl(const double* q, int upto, Eigen::Vector3d& p,
@@ -52,37 +70,49 @@ void Chain::point_jacobian_kdl(const double* q, int upto, Eigen::Vector3d& p,
 
 void Chain::point_jacobian(const double* q, int upto, Eigen::Vector3d& p,
                            Jac3& J) {
-  // One pass of KDL's segment poses (what ChainFkSolverPos_recursive multiplies), keeping each moving
-  // joint's world axis and origin: column k of the position Jacobian is w_k x (p - o_k) (revolute) or
-  // w_k (prismatic), as ChainJntToJacSolver's twists give, with half of the two solvers' work.
-  const int nseg = upto < 0 ? static_cast<int>(chain_.getNrOfSegments()) : upto + 1;
+  // One pass of the segment poses (what ChainFkSolverPos_recursive multiplies, with the joint rotation by
+  // Rodrigues' formula about the joint's unit axis), keeping each moving joint's world axis and origin:
+  // column k of the position Jacobian is w_k x (p - o_k) (revolute) or w_k (prismatic), as
+  // ChainJntToJacSolver's twists give (point_jacobian_kdl is the reference).
+  const int nseg = upto < 0 ? static_cast<int>(segs_.size()) : upto + 1;
   const int nj = chain_.getNrOfJoints();
-  KDL::Frame F = KDL::Frame::Identity();
-  KDL::Vector axes[NMAX], origins[NMAX];
+  Eigen::Matrix3d FM = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d Fp = Eigen::Vector3d::Zero();
+  Eigen::Vector3d axes[NMAX], origins[NMAX];
   bool prismatic[NMAX];
   int k = 0;
   for (int i = 0; i < nseg; ++i) {
-    const KDL::Segment& s = chain_.getSegment(i);
-    const KDL::Joint& j = s.getJoint();
-    double qi = 0.0;
-    if (j.getType() != KDL::Joint::Fixed) {
-      if (k >= NMAX) throw std::runtime_error("chain has too many joints");
-      axes[k] = F.M * j.JointAxis();
-      origins[k] = F * j.JointOrigin();
-      prismatic[k] = j.getType() >= KDL::Joint::TransAxis;
-      qi = q[k];
-      ++k;
+    const Seg& g = segs_[static_cast<size_t>(i)];
+    if (g.kind == 2) {
+      Fp.noalias() += FM * g.p0;
+      FM = (FM * g.M0).eval();
+      continue;
     }
-    F = F * s.pose(qi);
+    if (k >= NMAX) throw std::runtime_error("chain has too many joints");
+    axes[k].noalias() = FM * g.w;
+    origins[k].noalias() = FM * g.o;
+    origins[k] += Fp;
+    prismatic[k] = g.kind == 1;
+    const double qi = q[k];
+    ++k;
+    if (g.kind == 1) {  // prismatic: pose(q) = Trans(w q) pose(0)
+      Fp.noalias() += FM * (g.p0 + qi * g.w);
+      FM = (FM * g.M0).eval();
+      continue;
+    }
+    const double c = std::cos(qi), s = std::sin(qi), v = 1.0 - c;
+    const Eigen::Vector3d& w = g.w;
+    Eigen::Matrix3d R;
+    R << c + w(0) * w(0) * v, w(0) * w(1) * v - w(2) * s, w(0) * w(2) * v + w(1) * s,
+        w(1) * w(0) * v + w(2) * s, c + w(1) * w(1) * v, w(1) * w(2) * v - w(0) * s,
+        w(2) * w(0) * v - w(1) * s, w(2) * w(1) * v + w(0) * s, c + w(2) * w(2) * v;
+    const Eigen::Matrix3d FR = FM * R;
+    Fp.noalias() += FR * g.d0 + FM * g.o;
+    FM = FR * g.M0;
   }
-  p << F.p.x(), F.p.y(), F.p.z();
+  p = Fp;
   J.setZero(3, nj);
-  for (int c = 0; c < k; ++c) {
-    const KDL::Vector col = prismatic[c] ? axes[c] : axes[c] * (F.p - origins[c]);
-    J(0, c) = col.x();
-    J(1, c) = col.y();
-    J(2, c) = col.z();
-  }
+  for (int c = 0; c < k; ++c) J.col(c) = prismatic[c] ? axes[c] : Eigen::Vector3d(axes[c].cross(Fp - origins[c]));
 }
 
 // ---------------------------------------------------------------------------------------------- sweeper
@@ -363,7 +393,7 @@ class SweeperN : public Sweeper {
       task_phi(term, xp, phi, &J);
       e = term.target.row(t).transpose() - phi + J * x;
       r.noalias() += rho * (J.transpose() * e);
-      R.noalias() += rho * (J.transpose() * J);
+      R.noalias() += rho * J.transpose().lazyProduct(J);
     }
     MapM(R_ + t * n * n, n, n) = R;
     MapV(r_ + t * n, n) = r;
@@ -391,7 +421,7 @@ class SweeperN : public Sweeper {
     llt_solve(M, rhs);
     Mat E = CMapM(E_ + s * n * n, n, n);
     Rhs EY;
-    EY.noalias() = E * rhs;
+    EY.noalias() = E.lazyProduct(rhs);  // coefficient-based: no GEMM blocking at n <= 12
     Mat S = CMapM(Winv_ + s * n * n, n, n) - EY.leftCols(n);
     MapM(Sinv_ + t * n * n, n, n) = S;
     if (identity_A)
@@ -417,7 +447,7 @@ class SweeperN : public Sweeper {
     Mat M = CMapM(Vinv_ + u * n * n, n, n) + CMapM(Rp + u * n * n, n, n) + Winv;
     llt_solve(M, rhs);
     Rhs WY;
-    WY.noalias() = Winv * rhs;
+    WY.noalias() = Winv.lazyProduct(rhs);
     Mat G = Winv - WY.leftCols(n);
     if (identity_model_) {
       MapM(Vinv_ + t * n * n, n, n) = G;
@@ -486,8 +516,10 @@ class SweeperN : public Sweeper {
   int forward_sweep(bool cold, double alpha, bool linear, bool identity_A, double deadline) override {
     const int n = n_;
     identity_model_ = identity_A;
-    std::copy(R_, R_ + (T_ + 1) * n * n, Rb_.begin());
-    std::copy(r_, r_ + (T_ + 1) * n, rb_.begin());
+    if (!linear) {  // only the non-linear path's bwd(t, true) reads them
+      std::copy(R_, R_ + (T_ + 1) * n * n, Rb_.begin());
+      std::copy(r_, r_ + (T_ + 1) * n, rb_.begin());
+    }
     if (!cold) pre_update(1, T_ + 1, alpha, linear);
     int count = 0;
     for (int t = 1; t <= T_; ++t) {
@@ -659,7 +691,7 @@ class SweeperN : public Sweeper {
         Winv = W.partialPivLu().inverse();
       }
       Vec d = CMapV(X + (t + 1) * n, n) - (A * CMapV(X + t * n, n) + a);
-      c += d.dot(Winv * d);
+      c += d.dot(Winv.lazyProduct(d));
     }
     parts.back() = c;
     double total = 0.0;
