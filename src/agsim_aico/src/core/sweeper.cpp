@@ -400,7 +400,7 @@ class SweeperN : public Sweeper {
   }
 
   // -------------------------------------------------------------------------------------------- messages
-  template <typename M, typename B>
+  template <bool Substitute = false, typename M, typename B>
   static void llt_solve(const M& Mx, B& rhs) {
     Eigen::LLT<Mat> llt(Mx);
     // LAPACK's potrf (the numpy path) also rejects a non-positive or NaN pivot
@@ -408,7 +408,29 @@ class SweeperN : public Sweeper {
     const auto& L = llt.matrixLLT();
     for (int i = 0; ok && i < L.rows(); ++i) ok = L(i, i) > 0.0;
     if (!ok) throw NotPositiveDefinite("matrix not positive definite (Cholesky failed)");
-    llt.solveInPlace(rhs);
+    if (!Substitute) {  // Eigen's kernels: in the forward sweep from x_0 (S_0^-1 = 1e10), where a state at a
+      llt.solveInPlace(rhs);  // joint bound makes the task's activity a matter of rounding, theirs is LAPACK's
+      return;
+    }
+    // L L^T X = rhs by substitution, all columns of a row at once (at n <= 12 Eigen's blocked triangular
+    // kernels for several right-hand sides cost more than they save)
+    const int n = static_cast<int>(L.rows()), nc = static_cast<int>(rhs.cols());
+    for (int i = 0; i < n; ++i) {
+      for (int k = 0; k < i; ++k) {
+        const double l = L(i, k);
+        for (int c = 0; c < nc; ++c) rhs(i, c) -= l * rhs(k, c);
+      }
+      const double d = L(i, i);
+      for (int c = 0; c < nc; ++c) rhs(i, c) /= d;
+    }
+    for (int i = n - 1; i >= 0; --i) {
+      for (int k = i + 1; k < n; ++k) {
+        const double l = L(k, i);
+        for (int c = 0; c < nc; ++c) rhs(i, c) -= l * rhs(k, c);
+      }
+      const double d = L(i, i);
+      for (int c = 0; c < nc; ++c) rhs(i, c) /= d;
+    }
   }
 
   void fwd(int t, bool identity_A) {  // solver._fwd
@@ -445,7 +467,7 @@ class SweeperN : public Sweeper {
     rhs.leftCols(n) = Winv;
     rhs.col(n) = CMapV(vinv_ + u * n, n) + CMapV(rp + u * n, n);
     Mat M = CMapM(Vinv_ + u * n * n, n, n) + CMapM(Rp + u * n * n, n, n) + Winv;
-    llt_solve(M, rhs);
+    llt_solve<true>(M, rhs);
     Rhs WY;
     WY.noalias() = Winv.lazyProduct(rhs);
     Mat G = Winv - WY.leftCols(n);
