@@ -32,6 +32,25 @@ Term make_term(Term::Kind kind, int dim, const RowMat& target, const Eigen::Vect
   return t;
 }
 
+/// Inverses of N SPD (n, n) matrices by Cholesky (fixed-size types for the arm and the unicycle); NaN where
+/// one is not positive definite.
+template <int K>
+void spd_inverses(const double* in, double* o, py::ssize_t N, int n) {
+  using Mat = Eigen::Matrix<double, K, K>;
+  using RM = Eigen::Matrix<double, K, K, K == 1 ? Eigen::ColMajor : Eigen::RowMajor>;
+  for (py::ssize_t t = 0; t < N; ++t) {
+    Eigen::Map<const RM> A(in + t * n * n, n, n);
+    Eigen::Map<RM> C(o + t * n * n, n, n);
+    Eigen::LLT<Mat> llt{Mat(A)};
+    bool ok = llt.info() == Eigen::Success;
+    for (int i = 0; ok && i < n; ++i) ok = llt.matrixLLT()(i, i) > 0.0;
+    if (ok)
+      C = llt.solve(Mat::Identity(n, n));
+    else
+      C.setConstant(std::numeric_limits<double>::quiet_NaN());
+  }
+}
+
 }  // namespace
 
 PYBIND11_MODULE(_core, m) {
@@ -47,19 +66,12 @@ PYBIND11_MODULE(_core, m) {
         if (M.ndim() != 3 || M.shape(1) != M.shape(2)) throw std::invalid_argument("M must be (N, n, n)");
         const py::ssize_t N = M.shape(0), n = M.shape(1);
         Arr out({N, n, n});
-        const double* in = M.data();
-        double* o = out.mutable_data();
-        for (py::ssize_t t = 0; t < N; ++t) {
-          Eigen::Map<const RowMat> A(in + t * n * n, n, n);
-          Eigen::Map<RowMat> C(o + t * n * n, n, n);
-          Eigen::LLT<Eigen::MatrixXd> llt{Eigen::MatrixXd(A)};
-          bool ok = llt.info() == Eigen::Success;
-          for (py::ssize_t i = 0; ok && i < n; ++i) ok = llt.matrixLLT()(i, i) > 0.0;
-          if (ok)
-            C = llt.solve(Eigen::MatrixXd::Identity(n, n));
-          else
-            C.setConstant(std::numeric_limits<double>::quiet_NaN());
-        }
+        if (n == 9)
+          spd_inverses<9>(M.data(), out.mutable_data(), N, 9);
+        else if (n == 4)
+          spd_inverses<4>(M.data(), out.mutable_data(), N, 4);
+        else
+          spd_inverses<Eigen::Dynamic>(M.data(), out.mutable_data(), N, static_cast<int>(n));
         return out;
       },
       "Inverses of the SPD matrices M[t] (N, n, n) by Cholesky; NaN where one is not positive definite");
