@@ -390,6 +390,15 @@ class SweeperN : public Sweeper {
         }
         continue;
       }
+      if (term.kind == Term::EE_POSITION) {  // the same sums with the fixed 3 x n Jacobian
+        Eigen::Vector3d p;
+        Jac3 Jp;
+        term.chain->point_jacobian(xp, -1, p, Jp);
+        const Eigen::Vector3d e3 = term.target.row(t).transpose() - p + Jp.lazyProduct(x);
+        r.noalias() += rho * Jp.transpose().lazyProduct(e3);
+        R.noalias() += rho * Jp.transpose().lazyProduct(Jp);
+        continue;
+      }
       task_phi(term, xp, phi, &J);
       e = term.target.row(t).transpose() - phi + J * x;
       r.noalias() += rho * (J.transpose() * e);
