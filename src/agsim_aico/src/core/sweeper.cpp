@@ -442,14 +442,17 @@ class SweeperN : public Sweeper {
     }
   }
 
-  void fwd(int t, bool identity_A) {  // solver._fwd
+  void fwd(int t, bool identity_A, bool cold = true) {  // solver._fwd (cold: Eigen's solve, see llt_solve)
     const int n = n_;
     const int s = t - 1;
     Rhs rhs(n, n + 1);
     rhs.leftCols(n) = CMapM(ET_ + s * n * n, n, n);
     rhs.col(n) = CMapV(sinv_ + s * n, n) + CMapV(r_ + s * n, n);
     Mat M = CMapM(Sinv_ + s * n * n, n, n) + CMapM(R_ + s * n * n, n, n) + CMapM(AtE_ + s * n * n, n, n);
-    llt_solve(M, rhs);
+    if (cold)
+      llt_solve(M, rhs);
+    else
+      llt_solve<true>(M, rhs);
     Mat E = CMapM(E_ + s * n * n, n, n);
     Rhs EY;
     EY.noalias() = E.lazyProduct(rhs);  // coefficient-based: no GEMM blocking at n <= 12
@@ -554,7 +557,7 @@ class SweeperN : public Sweeper {
     if (!cold) pre_update(1, T_ + 1, alpha, linear);
     int count = 0;
     for (int t = 1; t <= T_; ++t) {
-      fwd(t, identity_A);
+      fwd(t, identity_A, cold);
       if (cold) {
         Vec rhs = CMapV(sinv_ + t * n, n);
         Mat S = CMapM(Sinv_ + t * n * n, n, n);
@@ -582,7 +585,7 @@ class SweeperN : public Sweeper {
       count += repeat(t, false, linear, alpha);
       check_time(deadline);
     }
-    fwd(T_, identity_A);
+    fwd(T_, identity_A, false);
     belief(T_);
     return count;
   }
