@@ -1,8 +1,8 @@
 // Compiled AICO sweeps (agsim_aico._core): the per-time-step kernels of agsim_aico/solver.py.
 //
 // The solver's arrays stay numpy arrays owned by the Python solver object; the Sweeper works on
-// them in place (row-major (T+1, n, n) and (T+1, n) buffers), so the Python outer loop (stopping
-// rules, best-sweep snapshot, result) is the numpy path's own code.
+// them in place (row-major (T+1, n, n) and (T+1, n) buffers). Sweeper::solve_loop is solver.AICO.solve's
+// sweep loop (stopping rules, damping, best-sweep snapshot, time budget) in one call.
 #pragma once
 
 #include <Eigen/Dense>
@@ -38,7 +38,9 @@ class Chain {
   int joints() const { return chain_.getNrOfJoints(); }
   int segments() const { return chain_.getNrOfSegments(); }
   /// Origin of segment ``upto``'s tip (all segments when upto < 0) and its position Jacobian (3 x n).
-  void point_jacobian(const double* q, int upto, Eigen::Vector3d& p, Jac3& J);
+  void point_jacobian(const double* q, int upto, Eigen::Vector3d& p, Jac3& J) { point(q, upto, p, &J); }
+  /// The same, with the Jacobian only when J is not null.
+  void point(const double* q, int upto, Eigen::Vector3d& p, Jac3* J);
   /// The same with KDL's ChainFkSolverPos_recursive and ChainJntToJacSolver (the reference, for tests).
   void point_jacobian_kdl(const double* q, int upto, Eigen::Vector3d& p,
                           Jac3& J);

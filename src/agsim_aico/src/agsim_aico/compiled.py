@@ -10,8 +10,12 @@ user's Python task, callable disturbances, n > 12) runs on the numpy path unchan
 
 ``CompiledAICO`` is the numpy ``AICO`` with its per-time-step kernels (``_linearize``, ``_tasks``,
 ``_bwd``, the forward and backward sweeps with the repeat rule) replaced by C++ that works in place on
-the solver's own arrays, so the outer loop (stopping rules, adaptive damping, best-sweep snapshot,
-result) is literally the numpy path's. The numpy path and ``naive.py`` are its test oracles.
+the solver's own arrays, and with the whole sweep loop of ``solve`` (warm-start messages, sweeps, the
+cost of each sweep, the stopping rules, adaptive damping, the best-sweep snapshot into buffers bound
+once per solve, the time budget) in one ``_core.Sweeper.solve_loop`` call that mirrors solver.AICO.solve
+line by line; the set-up, the reasons' wording and the result are Python. A problem with a cost term
+that only numpy evaluates (a pairwise task) keeps the numpy outer loop around the compiled sweeps. The
+numpy path and ``naive.py`` are the test oracles.
 """
 import time
 
@@ -257,13 +261,15 @@ class CompiledAICO(_solver.AICO):
         out = self.core.solve_loop(
             float(opt.alpha), float(opt.alpha_min), float(opt.alpha_recovery), float(opt.cost_tol), float(opt.x_tol),
             int(opt.max_sweeps), int(opt.min_sweeps), int(opt.flat_sweeps), bool(opt.adaptive_damping), warm,
-            bool(self.linear), bool(self.identity_A), self.t0, -1.0 if opt.time_budget is None else float(opt.time_budget))
+            bool(self.linear), bool(self.identity_A), self.t0,
+            -1.0 if opt.time_budget is None else float(opt.time_budget))
         self.repeats, self.alpha, sweeps = out["repeats"], out["alpha"], out["sweeps"]
         hist, times, alphas = out["hist"], out["times"], out["alphas"]
         status, reason = "not_converged", ""
         rel, dx, stop = out["rel"], out["dx"], out["stop"]
         if stop == 0:
-            status, reason = "converged", f"relative cost change {rel:.2g} < {opt.cost_tol:g} and trajectory change {dx:.2g}"
+            status = "converged"
+            reason = f"relative cost change {rel:.2g} < {opt.cost_tol:g} and trajectory change {dx:.2g}"
         elif stop == 1:
             status = "converged"
             reason = (f"cost flat: relative cost change < {opt.cost_tol:g} for {out['flat']} sweeps "

@@ -68,8 +68,7 @@ void Chain::point_jacobian_kdl(const double* q, int upto, Eigen::Vector3d& p,
     for (int k = 0; k < nj; ++k) J(i, k) = J_(i, k);
 }
 
-void Chain::point_jacobian(const double* q, int upto, Eigen::Vector3d& p,
-                           Jac3& J) {
+void Chain::point(const double* q, int upto, Eigen::Vector3d& p, Jac3* J) {
   // One pass of the segment poses (what ChainFkSolverPos_recursive multiplies, with the joint rotation by
   // Rodrigues' formula about the joint's unit axis), keeping each moving joint's world axis and origin:
   // column k of the position Jacobian is w_k x (p - o_k) (revolute) or w_k (prismatic), as
@@ -89,10 +88,12 @@ void Chain::point_jacobian(const double* q, int upto, Eigen::Vector3d& p,
       continue;
     }
     if (k >= NMAX) throw std::runtime_error("chain has too many joints");
-    axes[k].noalias() = FM * g.w;
-    origins[k].noalias() = FM * g.o;
-    origins[k] += Fp;
-    prismatic[k] = g.kind == 1;
+    if (J) {
+      axes[k].noalias() = FM * g.w;
+      origins[k].noalias() = FM * g.o;
+      origins[k] += Fp;
+      prismatic[k] = g.kind == 1;
+    }
     const double qi = q[k];
     ++k;
     if (g.kind == 1) {  // prismatic: pose(q) = Trans(w q) pose(0)
@@ -111,8 +112,9 @@ void Chain::point_jacobian(const double* q, int upto, Eigen::Vector3d& p,
     FM = FR * g.M0;
   }
   p = Fp;
-  J.setZero(3, nj);
-  for (int c = 0; c < k; ++c) J.col(c) = prismatic[c] ? axes[c] : Eigen::Vector3d(axes[c].cross(Fp - origins[c]));
+  if (!J) return;
+  J->setZero(3, nj);
+  for (int c = 0; c < k; ++c) J->col(c) = prismatic[c] ? axes[c] : Eigen::Vector3d(axes[c].cross(Fp - origins[c]));
 }
 
 // ---------------------------------------------------------------------------------------------- sweeper
@@ -305,7 +307,7 @@ class SweeperN : public Sweeper {
       case Term::EE_POSITION: {
         Eigen::Vector3d p;
         Jac3 Jp;
-        term.chain->point_jacobian(xp, -1, p, Jp);
+        term.chain->point(xp, -1, p, J ? &Jp : nullptr);
         phi = p;
         if (J) *J = Jp;
         break;
