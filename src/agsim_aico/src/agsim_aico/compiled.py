@@ -17,7 +17,6 @@ line by line; the set-up, the reasons' wording and the result are Python. A prob
 that only numpy evaluates (a pairwise task) keeps the numpy outer loop around the compiled sweeps. The
 numpy path and ``naive.py`` are the test oracles.
 """
-import time
 
 import numpy as np
 
@@ -229,33 +228,8 @@ class CompiledAICO(_solver.AICO):
         terms) keep the numpy outer loop around the compiled sweeps."""
         if self.core.python_terms:
             return super().solve(init)
-        P, opt = self.problem, self.opt
-        m, T, n = P.model, P.T, P.model.n
-        self.T, self.n = T, n
-        self.t0 = time.perf_counter()
-        self.deadline = None if opt.time_budget is None else self.t0 + opt.time_budget
-        self.linear = bool(getattr(m, "linear", False)) and m.u_lower is None
-        N = T + 1
-        Z3, Z2 = (lambda: np.zeros((N, n, n))), (lambda: np.zeros((N, n)))
-        self.Sinv, self.Vinv, self.R, self.A, self.Winv, self.E, self.ET, self.AtE = (Z3() for _ in range(8))
-        self.B = np.zeros((N, n, m.m))
-        self.sinv, self.vinv, self.r, self.a, self.b, self.xhat = (Z2() for _ in range(6))
-        self.rhs = np.zeros((n, n + 1))
-        self.repeats, self.alpha = 0, float(opt.alpha)
-        self.Sinv[0] = opt.s0_precision * np.eye(n)
-        self.sinv[0] = opt.s0_precision * P.x0
-        self.b[0] = self.xhat[0] = P.x0
-        warm = init is not None
-        if warm:
-            X0 = np.asarray(init, float)
-            if X0.shape != (N, n) or not np.all(np.isfinite(X0)):
-                raise ValueError(f"init must be a finite ({N}, {n}) trajectory")
-            self.xhat[1:] = self.b[1:] = self._clamp(X0[1:])
-        else:
-            self.xhat[1:] = P.x0
-        self._linearize(np.arange(N))
-        A0, eye = self.A[0], np.eye(n)
-        self.identity_A = self.linear and (np.array_equal(A0, eye) or np.allclose(A0, eye)) and not np.any(self.a)
+        opt = self.opt
+        warm = self._start(init)
         best = {k: np.empty_like(getattr(self, k)) for k in _BEST}
         self.core.bind_best(*(best[k] for k in _BEST))
         out = self.core.solve_loop(

@@ -262,14 +262,8 @@ class AICO:
             raise _TimeUp()
 
     # ------------------------------------------------------------------------------------------
-    def solve(self, init=None):
-        # -- compiled-core dispatch (agsim_aico.compiled; the numpy path below is its oracle) --------
-        if type(self) is AICO and self.opt.backend != "numpy":
-            from agsim_aico.compiled import for_solver
-            fast = for_solver(self)
-            if fast is not None:
-                return fast.solve(init)
-        # -- end of dispatch ----------------------------------------------------------------------
+    def _start(self, init):
+        """The arrays of a solve, x_0, the start (cold, or the warm ``init``) and its linearisation; True if warm."""
         P, opt = self.problem, self.opt
         m, T, n = P.model, P.T, P.model.n
         self.T, self.n = T, n
@@ -295,6 +289,19 @@ class AICO:
             self.xhat[1:] = P.x0
         self._linearize(np.arange(T + 1))
         self.identity_A = self.linear and np.allclose(self.A[0], np.eye(n)) and not np.any(self.a)
+        return warm
+
+    def solve(self, init=None):
+        # -- compiled-core dispatch (agsim_aico.compiled; the numpy path below is its oracle) --------
+        if type(self) is AICO and self.opt.backend != "numpy":
+            from agsim_aico.compiled import for_solver
+            fast = for_solver(self)
+            if fast is not None:
+                return fast.solve(init)
+        # -- end of dispatch ----------------------------------------------------------------------
+        P, opt = self.problem, self.opt
+        T = P.T
+        warm = self._start(init)
 
         hist, times, alphas = [], [], []
         best = None
