@@ -32,6 +32,25 @@ Term make_term(Term::Kind kind, int dim, const RowMat& target, const Eigen::Vect
   return t;
 }
 
+/// Inverses of N SPD (n, n) matrices by Cholesky (fixed-size types for the arm and the unicycle); NaN where
+/// one is not positive definite.
+template <int K>
+void spd_inverses(const double* in, double* o, py::ssize_t N, int n) {
+  using Mat = Eigen::Matrix<double, K, K>;
+  using RM = Eigen::Matrix<double, K, K, K == 1 ? Eigen::ColMajor : Eigen::RowMajor>;
+  for (py::ssize_t t = 0; t < N; ++t) {
+    Eigen::Map<const RM> A(in + t * n * n, n, n);
+    Eigen::Map<RM> C(o + t * n * n, n, n);
+    Eigen::LLT<Mat> llt{Mat(A)};
+    bool ok = llt.info() == Eigen::Success;
+    for (int i = 0; ok && i < n; ++i) ok = llt.matrixLLT()(i, i) > 0.0;
+    if (ok)
+      C = llt.solve(Mat::Identity(n, n));
+    else
+      C.setConstant(std::numeric_limits<double>::quiet_NaN());
+  }
+}
+
 }  // namespace
 
 PYBIND11_MODULE(_core, m) {
@@ -47,19 +66,12 @@ PYBIND11_MODULE(_core, m) {
         if (M.ndim() != 3 || M.shape(1) != M.shape(2)) throw std::invalid_argument("M must be (N, n, n)");
         const py::ssize_t N = M.shape(0), n = M.shape(1);
         Arr out({N, n, n});
-        const double* in = M.data();
-        double* o = out.mutable_data();
-        for (py::ssize_t t = 0; t < N; ++t) {
-          Eigen::Map<const RowMat> A(in + t * n * n, n, n);
-          Eigen::Map<RowMat> C(o + t * n * n, n, n);
-          Eigen::LLT<Eigen::MatrixXd> llt{Eigen::MatrixXd(A)};
-          bool ok = llt.info() == Eigen::Success;
-          for (py::ssize_t i = 0; ok && i < n; ++i) ok = llt.matrixLLT()(i, i) > 0.0;
-          if (ok)
-            C = llt.solve(Eigen::MatrixXd::Identity(n, n));
-          else
-            C.setConstant(std::numeric_limits<double>::quiet_NaN());
-        }
+        if (n == 9)
+          spd_inverses<9>(M.data(), out.mutable_data(), N, 9);
+        else if (n == 4)
+          spd_inverses<4>(M.data(), out.mutable_data(), N, 4);
+        else
+          spd_inverses<Eigen::Dynamic>(M.data(), out.mutable_data(), N, static_cast<int>(n));
         return out;
       },
       "Inverses of the SPD matrices M[t] (N, n, n) by Cholesky; NaN where one is not positive definite");
@@ -153,6 +165,63 @@ PYBIND11_MODULE(_core, m) {
                    ptr(xhat, "xhat", nv));
           },
           "Work in place on the solver's arrays (they must stay alive and C-contiguous while bound)")
+      .def(
+          "bind_best",
+          [](Sweeper& s, Arr b, Arr Sinv, Arr sinv, Arr Vinv, Arr vinv, Arr R, Arr r, Arr xhat) {
+            const py::ssize_t N = s.T() + 1, n = s.n();
+            const py::ssize_t nn = N * n * n, nv = N * n;
+            s.bind_best(ptr(b, "b", nv), ptr(Sinv, "Sinv", nn), ptr(sinv, "sinv", nv), ptr(Vinv, "Vinv", nn),
+                        ptr(vinv, "vinv", nv), ptr(R, "R", nn), ptr(r, "r", nv), ptr(xhat, "xhat", nv));
+          },
+          "Buffers of the best-sweep snapshot (they must stay alive and C-contiguous while bound)")
+      .def(
+          "solve_loop",
+          [](Sweeper& s, double alpha, double alpha_min, double alpha_recovery, double cost_tol, double x_tol,
+             int max_sweeps, int min_sweeps, int flat_sweeps, bool adaptive, bool warm, bool linear, bool identity_A,
+             double t0, double time_budget) {
+            agsim_aico::LoopOptions o;
+            o.alpha = alpha;
+            o.alpha_min = alpha_min;
+            o.alpha_recovery = alpha_recovery;
+            o.cost_tol = cost_tol;
+            o.x_tol = x_tol;
+            o.max_sweeps = max_sweeps;
+            o.min_sweeps = min_sweeps;
+            o.flat_sweeps = flat_sweeps;
+            o.adaptive = adaptive;
+            o.warm = warm;
+            o.linear = linear;
+            o.identity_A = identity_A;
+            o.t0 = t0;
+            o.time_budget = time_budget;
+            agsim_aico::LoopOut r;
+            {
+              py::gil_scoped_release nogil;
+              r = s.solve_loop(o);
+            }
+            py::dict d;
+            d["hist"] = r.hist;
+            d["times"] = r.times;
+            d["alphas"] = r.alphas;
+            d["best_parts"] = r.best_parts;
+            d["sweeps"] = r.sweeps;
+            d["repeats"] = r.repeats;
+            d["best_sweep"] = r.best_sweep;
+            d["flat"] = r.flat;
+            d["has_best"] = r.has_best;
+            d["best_cost"] = r.best_cost;
+            d["rel"] = r.rel;
+            d["dx"] = r.dx;
+            d["alpha"] = r.alpha;
+            d["stop"] = r.stop;
+            d["message"] = r.message;
+            return d;
+          },
+          py::arg("alpha"), py::arg("alpha_min"), py::arg("alpha_recovery"), py::arg("cost_tol"), py::arg("x_tol"),
+          py::arg("max_sweeps"), py::arg("min_sweeps"), py::arg("flat_sweeps"), py::arg("adaptive"), py::arg("warm"),
+          py::arg("linear"), py::arg("identity_A"), py::arg("t0"), py::arg("time_budget"),
+          "solver.AICO.solve's sweep loop in one call (time_budget < 0: none); the best sweep's arrays go to the "
+          "bind_best buffers")
       .def("linearize",
            [](Sweeper& s, const std::vector<int>& ts) {
              for (int t : ts) s.linearize(t);

@@ -5,6 +5,7 @@
 #include <time.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace agsim_aico {
@@ -34,6 +35,24 @@ void Chain::finish() {
   jac_ = std::make_unique<KDL::ChainJntToJacSolver>(chain_);
   q_.resize(chain_.getNrOfJoints());
   J_.resize(chain_.getNrOfJoints());
+  // the segments in the form point_jacobian evaluates: pose(q) = [R(w, q), o - R(w, q) o] pose(0)
+  segs_.clear();
+  for (unsigned i = 0; i < chain_.getNrOfSegments(); ++i) {
+    const KDL::Segment& s = chain_.getSegment(i);
+    const KDL::Joint& j = s.getJoint();
+    const KDL::Frame P0 = s.pose(0.0);
+    Seg g;
+    g.kind = j.getType() == KDL::Joint::Fixed ? 2 : (j.getType() >= KDL::Joint::TransAxis ? 1 : 0);
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) g.M0(r, c) = P0.M(r, c);
+      g.p0(r) = P0.p(r);
+      g.o(r) = j.JointOrigin()(r);
+      g.w(r) = j.JointAxis()(r);
+    }
+    if (g.kind != 2) g.w.normalize();
+    g.d0 = g.p0 - g.o;
+    segs_.push_back(g);
+  }
 }
 
 void Chain::point_jacobian_kdl(const double* q, int upto, Eigen::Vector3d& p,
@@ -49,39 +68,53 @@ void Chain::point_jacobian_kdl(const double* q, int upto, Eigen::Vector3d& p,
     for (int k = 0; k < nj; ++k) J(i, k) = J_(i, k);
 }
 
-void Chain::point_jacobian(const double* q, int upto, Eigen::Vector3d& p,
-                           Jac3& J) {
-  // One pass of KDL's segment poses (what ChainFkSolverPos_recursive multiplies), keeping each moving
-  // joint's world axis and origin: column k of the position Jacobian is w_k x (p - o_k) (revolute) or
-  // w_k (prismatic), as ChainJntToJacSolver's twists give, with half of the two solvers' work.
-  const int nseg = upto < 0 ? static_cast<int>(chain_.getNrOfSegments()) : upto + 1;
+void Chain::point(const double* q, int upto, Eigen::Vector3d& p, Jac3* J) {
+  // One pass of the segment poses (what ChainFkSolverPos_recursive multiplies, with the joint rotation by
+  // Rodrigues' formula about the joint's unit axis), keeping each moving joint's world axis and origin:
+  // column k of the position Jacobian is w_k x (p - o_k) (revolute) or w_k (prismatic), as
+  // ChainJntToJacSolver's twists give (point_jacobian_kdl is the reference).
+  const int nseg = upto < 0 ? static_cast<int>(segs_.size()) : upto + 1;
   const int nj = chain_.getNrOfJoints();
-  KDL::Frame F = KDL::Frame::Identity();
-  KDL::Vector axes[NMAX], origins[NMAX];
+  Eigen::Matrix3d FM = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d Fp = Eigen::Vector3d::Zero();
+  Eigen::Vector3d axes[NMAX], origins[NMAX];
   bool prismatic[NMAX];
   int k = 0;
   for (int i = 0; i < nseg; ++i) {
-    const KDL::Segment& s = chain_.getSegment(i);
-    const KDL::Joint& j = s.getJoint();
-    double qi = 0.0;
-    if (j.getType() != KDL::Joint::Fixed) {
-      if (k >= NMAX) throw std::runtime_error("chain has too many joints");
-      axes[k] = F.M * j.JointAxis();
-      origins[k] = F * j.JointOrigin();
-      prismatic[k] = j.getType() >= KDL::Joint::TransAxis;
-      qi = q[k];
-      ++k;
+    const Seg& g = segs_[static_cast<size_t>(i)];
+    if (g.kind == 2) {
+      Fp.noalias() += FM * g.p0;
+      FM = (FM * g.M0).eval();
+      continue;
     }
-    F = F * s.pose(qi);
+    if (k >= NMAX) throw std::runtime_error("chain has too many joints");
+    if (J) {
+      axes[k].noalias() = FM * g.w;
+      origins[k].noalias() = FM * g.o;
+      origins[k] += Fp;
+      prismatic[k] = g.kind == 1;
+    }
+    const double qi = q[k];
+    ++k;
+    if (g.kind == 1) {  // prismatic: pose(q) = Trans(w q) pose(0)
+      Fp.noalias() += FM * (g.p0 + qi * g.w);
+      FM = (FM * g.M0).eval();
+      continue;
+    }
+    const double c = std::cos(qi), s = std::sin(qi), v = 1.0 - c;
+    const Eigen::Vector3d& w = g.w;
+    Eigen::Matrix3d R;
+    R << c + w(0) * w(0) * v, w(0) * w(1) * v - w(2) * s, w(0) * w(2) * v + w(1) * s,
+        w(1) * w(0) * v + w(2) * s, c + w(1) * w(1) * v, w(1) * w(2) * v - w(0) * s,
+        w(2) * w(0) * v - w(1) * s, w(2) * w(1) * v + w(0) * s, c + w(2) * w(2) * v;
+    const Eigen::Matrix3d FR = FM * R;
+    Fp.noalias() += FR * g.d0 + FM * g.o;
+    FM = FR * g.M0;
   }
-  p << F.p.x(), F.p.y(), F.p.z();
-  J.setZero(3, nj);
-  for (int c = 0; c < k; ++c) {
-    const KDL::Vector col = prismatic[c] ? axes[c] : axes[c] * (F.p - origins[c]);
-    J(0, c) = col.x();
-    J(1, c) = col.y();
-    J(2, c) = col.z();
-  }
+  p = Fp;
+  if (!J) return;
+  J->setZero(3, nj);
+  for (int c = 0; c < k; ++c) J->col(c) = prismatic[c] ? axes[c] : Eigen::Vector3d(axes[c].cross(Fp - origins[c]));
 }
 
 // ---------------------------------------------------------------------------------------------- sweeper
@@ -274,7 +307,7 @@ class SweeperN : public Sweeper {
       case Term::EE_POSITION: {
         Eigen::Vector3d p;
         Jac3 Jp;
-        term.chain->point_jacobian(xp, -1, p, Jp);
+        term.chain->point(xp, -1, p, J ? &Jp : nullptr);
         phi = p;
         if (J) *J = Jp;
         break;
@@ -359,17 +392,26 @@ class SweeperN : public Sweeper {
         }
         continue;
       }
+      if (term.kind == Term::EE_POSITION) {  // the same sums with the fixed 3 x n Jacobian
+        Eigen::Vector3d p;
+        Jac3 Jp;
+        term.chain->point_jacobian(xp, -1, p, Jp);
+        const Eigen::Vector3d e3 = term.target.row(t).transpose() - p + Jp.lazyProduct(x);
+        r.noalias() += rho * Jp.transpose().lazyProduct(e3);
+        R.noalias() += rho * Jp.transpose().lazyProduct(Jp);
+        continue;
+      }
       task_phi(term, xp, phi, &J);
       e = term.target.row(t).transpose() - phi + J * x;
       r.noalias() += rho * (J.transpose() * e);
-      R.noalias() += rho * (J.transpose() * J);
+      R.noalias() += rho * J.transpose().lazyProduct(J);
     }
     MapM(R_ + t * n * n, n, n) = R;
     MapV(r_ + t * n, n) = r;
   }
 
   // -------------------------------------------------------------------------------------------- messages
-  template <typename M, typename B>
+  template <bool Substitute = false, typename M, typename B>
   static void llt_solve(const M& Mx, B& rhs) {
     Eigen::LLT<Mat> llt(Mx);
     // LAPACK's potrf (the numpy path) also rejects a non-positive or NaN pivot
@@ -377,20 +419,45 @@ class SweeperN : public Sweeper {
     const auto& L = llt.matrixLLT();
     for (int i = 0; ok && i < L.rows(); ++i) ok = L(i, i) > 0.0;
     if (!ok) throw NotPositiveDefinite("matrix not positive definite (Cholesky failed)");
-    llt.solveInPlace(rhs);
+    if (!Substitute) {  // Eigen's kernels: in the forward sweep from x_0 (S_0^-1 = 1e10), where a state at a
+      llt.solveInPlace(rhs);  // joint bound makes the task's activity a matter of rounding, theirs is LAPACK's
+      return;
+    }
+    // L L^T X = rhs by substitution, all columns of a row at once (at n <= 12 Eigen's blocked triangular
+    // kernels for several right-hand sides cost more than they save)
+    const int n = static_cast<int>(L.rows()), nc = static_cast<int>(rhs.cols());
+    for (int i = 0; i < n; ++i) {
+      for (int k = 0; k < i; ++k) {
+        const double l = L(i, k);
+        for (int c = 0; c < nc; ++c) rhs(i, c) -= l * rhs(k, c);
+      }
+      const double d = L(i, i);
+      for (int c = 0; c < nc; ++c) rhs(i, c) /= d;
+    }
+    for (int i = n - 1; i >= 0; --i) {
+      for (int k = i + 1; k < n; ++k) {
+        const double l = L(k, i);
+        for (int c = 0; c < nc; ++c) rhs(i, c) -= l * rhs(k, c);
+      }
+      const double d = L(i, i);
+      for (int c = 0; c < nc; ++c) rhs(i, c) /= d;
+    }
   }
 
-  void fwd(int t, bool identity_A) {  // solver._fwd
+  void fwd(int t, bool identity_A, bool cold = true) {  // solver._fwd (cold: Eigen's solve, see llt_solve)
     const int n = n_;
     const int s = t - 1;
     Rhs rhs(n, n + 1);
     rhs.leftCols(n) = CMapM(ET_ + s * n * n, n, n);
     rhs.col(n) = CMapV(sinv_ + s * n, n) + CMapV(r_ + s * n, n);
     Mat M = CMapM(Sinv_ + s * n * n, n, n) + CMapM(R_ + s * n * n, n, n) + CMapM(AtE_ + s * n * n, n, n);
-    llt_solve(M, rhs);
+    if (cold)
+      llt_solve(M, rhs);
+    else
+      llt_solve<true>(M, rhs);
     Mat E = CMapM(E_ + s * n * n, n, n);
     Rhs EY;
-    EY.noalias() = E * rhs;
+    EY.noalias() = E.lazyProduct(rhs);  // coefficient-based: no GEMM blocking at n <= 12
     Mat S = CMapM(Winv_ + s * n * n, n, n) - EY.leftCols(n);
     MapM(Sinv_ + t * n * n, n, n) = S;
     if (identity_A)
@@ -414,9 +481,9 @@ class SweeperN : public Sweeper {
     rhs.leftCols(n) = Winv;
     rhs.col(n) = CMapV(vinv_ + u * n, n) + CMapV(rp + u * n, n);
     Mat M = CMapM(Vinv_ + u * n * n, n, n) + CMapM(Rp + u * n * n, n, n) + Winv;
-    llt_solve(M, rhs);
+    llt_solve<true>(M, rhs);
     Rhs WY;
-    WY.noalias() = Winv * rhs;
+    WY.noalias() = Winv.lazyProduct(rhs);
     Mat G = Winv - WY.leftCols(n);
     if (identity_model_) {
       MapM(Vinv_ + t * n * n, n, n) = G;
@@ -485,12 +552,14 @@ class SweeperN : public Sweeper {
   int forward_sweep(bool cold, double alpha, bool linear, bool identity_A, double deadline) override {
     const int n = n_;
     identity_model_ = identity_A;
-    std::copy(R_, R_ + (T_ + 1) * n * n, Rb_.begin());
-    std::copy(r_, r_ + (T_ + 1) * n, rb_.begin());
+    if (!linear) {  // only the non-linear path's bwd(t, true) reads them
+      std::copy(R_, R_ + (T_ + 1) * n * n, Rb_.begin());
+      std::copy(r_, r_ + (T_ + 1) * n, rb_.begin());
+    }
     if (!cold) pre_update(1, T_ + 1, alpha, linear);
     int count = 0;
     for (int t = 1; t <= T_; ++t) {
-      fwd(t, identity_A);
+      fwd(t, identity_A, cold);
       if (cold) {
         Vec rhs = CMapV(sinv_ + t * n, n);
         Mat S = CMapM(Sinv_ + t * n * n, n, n);
@@ -518,9 +587,117 @@ class SweeperN : public Sweeper {
       count += repeat(t, false, linear, alpha);
       check_time(deadline);
     }
-    fwd(T_, identity_A);
+    fwd(T_, identity_A, false);
     belief(T_);
     return count;
+  }
+
+  // -------------------------------------------------------------------------------------------- outer loop
+  void bind_best(double* b, double* Sinv, double* sinv, double* Vinv, double* vinv, double* R, double* r,
+                 double* xhat) override {
+    best_ = {b, Sinv, sinv, Vinv, vinv, R, r, xhat};
+  }
+
+  void snapshot() {  // solver._snapshot: the current arrays into the best buffers
+    const size_t nn = static_cast<size_t>((T_ + 1) * n_ * n_), nv = static_cast<size_t>((T_ + 1) * n_);
+    const double* src[8] = {b_, Sinv_, sinv_, Vinv_, vinv_, R_, r_, xhat_};
+    const size_t len[8] = {nv, nn, nv, nn, nv, nn, nv, nv};
+    for (int k = 0; k < 8; ++k) std::copy(src[k], src[k] + len[k], best_[k]);
+  }
+
+  static double now() {
+    timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);  // = Python's time.perf_counter() on Linux
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+  }
+
+  LoopOut solve_loop(const LoopOptions& o) override {  // solver.AICO.solve from "hist, times, alphas = ..."
+    const int n = n_;
+    const size_t nv = static_cast<size_t>((T_ + 1) * n);
+    identity_model_ = o.identity_A;
+    const double deadline = o.time_budget < 0 ? INFINITY : o.t0 + o.time_budget;
+    LoopOut out;
+    double alpha = o.alpha;
+    std::vector<double> X(nv), prev_b(nv), parts;
+    auto record = [&](double c) {
+      out.hist.push_back(c);
+      out.times.push_back(now() - o.t0);
+      out.alphas.push_back(alpha);
+    };
+    auto take_best = [&](double c, int sweep) {
+      snapshot();
+      out.has_best = true;
+      out.best_cost = c;
+      out.best_parts = parts;
+      out.best_sweep = sweep;
+    };
+    if (o.warm) {  // backward messages from the warm start's linearisation, so sweep 1 starts from it
+      for (int t = 0; t <= T_; ++t) tasks(t);
+      for (int t = T_ - 1; t >= 1; --t) bwd(t, false);
+      const double c0 = cost(b_, parts, o.linear);
+      record(c0);
+      take_best(c0, 0);
+      out.best_parts.clear();  // the cost of b, not of clamp(b): _result evaluates it again
+    }
+    std::copy(b_, b_ + nv, prev_b.begin());
+    int sweeps = 0, flat = 0;
+    try {
+      while (true) {
+        out.repeats += forward_sweep(sweeps == 0 && !o.warm, alpha, o.linear, o.identity_A, deadline);
+        out.repeats += backward_sweep(alpha, o.linear, o.identity_A, deadline);
+        ++sweeps;
+        std::copy(b_, b_ + nv, X.begin());
+        bool finite = true;
+        for (int t = 0; t <= T_; ++t) clamp(X.data() + t * n);
+        for (double v : X) finite = finite && std::isfinite(v);
+        if (!finite) {
+          out.stop = 6;
+          break;
+        }
+        const double c = cost(X.data(), parts, o.linear);
+        record(c);
+        double dx = 0.0;
+        for (size_t i = 0; i < nv; ++i) dx = std::max(dx, std::abs(b_[i] - prev_b[i]));
+        std::copy(b_, b_ + nv, prev_b.begin());
+        const size_t k = out.hist.size();
+        const double rel = k > 1 ? std::abs(out.hist[k - 1] - out.hist[k - 2]) / std::max(std::abs(out.hist[k - 1]), 1e-300)
+                                 : INFINITY;
+        out.rel = rel;
+        out.dx = dx;
+        if (!out.has_best || c <= out.best_cost) {
+          take_best(c, sweeps);
+          alpha = std::min(o.alpha, alpha * o.alpha_recovery);
+        } else if (o.adaptive && c > out.best_cost * (1 + 1e-9)) {
+          alpha = std::max(alpha * 0.5, o.alpha_min);
+        }
+        flat = rel < o.cost_tol ? flat + 1 : 0;
+        out.flat = flat;
+        if (sweeps >= o.min_sweeps && rel < o.cost_tol && dx < o.x_tol) {
+          out.stop = 0;
+          break;
+        }
+        if (sweeps >= o.min_sweeps && flat >= o.flat_sweeps) {
+          out.stop = 1;
+          break;
+        }
+        if (sweeps >= o.max_sweeps) {
+          out.stop = 2;
+          break;
+        }
+        if (o.time_budget >= 0 && now() - o.t0 > o.time_budget) {
+          out.stop = 3;
+          break;
+        }
+      }
+    } catch (const TimeUp&) {
+      out.stop = 4;
+    } catch (const NotPositiveDefinite& e) {
+      out.stop = 5;
+      out.message = e.what();
+    }
+    out.sweeps = sweeps;
+    out.alpha = alpha;
+    return out;
   }
 
   // -------------------------------------------------------------------------------------------- cost
@@ -550,7 +727,7 @@ class SweeperN : public Sweeper {
         Winv = W.partialPivLu().inverse();
       }
       Vec d = CMapV(X + (t + 1) * n, n) - (A * CMapV(X + t * n, n) + a);
-      c += d.dot(Winv * d);
+      c += d.dot(Winv.lazyProduct(d));
     }
     parts.back() = c;
     double total = 0.0;
@@ -570,6 +747,7 @@ class SweeperN : public Sweeper {
   double *A_ = nullptr, *a_ = nullptr, *B_ = nullptr, *Winv_ = nullptr, *E_ = nullptr, *ET_ = nullptr;
   double *AtE_ = nullptr, *b_ = nullptr, *xhat_ = nullptr;
   std::vector<double> Rb_, rb_;  // R, r at the start of a forward sweep
+  std::array<double*, 8> best_{};  // best-sweep buffers (bind_best)
 };
 
 }  // namespace
