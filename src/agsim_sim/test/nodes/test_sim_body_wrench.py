@@ -12,6 +12,7 @@ import numpy as np
 import rospy
 import rostest
 from geometry_msgs.msg import Wrench, WrenchStamped
+from sensor_msgs.msg import JointState
 from visualization_msgs.msg import MarkerArray
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -40,6 +41,8 @@ class TestBodyWrench(unittest.TestCase):
         cls.wrenches, cls.markers = [], []
         rospy.Subscriber("/sim/applied_wrench", WrenchStamped, cls.wrenches.append, queue_size=100)
         rospy.Subscriber("/sim/body_wrenches", MarkerArray, cls.markers.append, queue_size=100)
+        cls.states = []   # every /joint_states message (a fast simulation outruns any polling)
+        rospy.Subscriber("/joint_states", JointState, cls.states.append, queue_size=10000)
         for s in ("/sim/apply_body_wrench", "/gazebo/apply_body_wrench", "/sim/clear_body_wrenches",
                   "/gazebo/clear_body_wrenches"):
             rospy.wait_for_service(s, 30.0)
@@ -89,6 +92,9 @@ class TestBodyWrench(unittest.TestCase):
         self.assertEqual(last.header.frame_id, "xystagelink_t")
         self.assertAlmostEqual(math.sqrt(last.wrench.force.x ** 2 + last.wrench.force.y ** 2
                                          + last.wrench.force.z ** 2), 20.0, places=6)
+        deadline = time.monotonic() + 5.0   # wall clock: the markers may trail a fast simulation
+        while not any(m.type == m.ARROW for ma in self.markers for m in ma.markers) and time.monotonic() < deadline:
+            time.sleep(0.02)
         self.assertTrue(any(m.type == m.ARROW for ma in self.markers for m in ma.markers))
         self.clear["sim"](TOOL)
         self.wait_sim(4.0)
@@ -103,12 +109,15 @@ class TestBodyWrench(unittest.TestCase):
         r = self.apply["sim"](request(force=(0.0, 0.0, -20.0), duration=1.0))
         self.assertTrue(r.success, r.status_message)
         self.assertIn("until t =", r.status_message)
-        # the lowest point while the push acts (a single /joint_states sample can lag a fast simulation)
-        t0, low = rospy.Time.now().to_sec(), 0.0
+        # the lowest point while the push acts, over every /joint_states message stamped in that window (a
+        # fast simulation outruns any polling of the latest one)
+        t0 = rospy.Time.now().to_sec()
         deadline = time.monotonic() + 60.0
-        while rospy.Time.now().to_sec() < t0 + 1.2 and time.monotonic() < deadline:
-            low = min(low, self.ee()[2] - p0[2])
-            time.sleep(0.005)
+        while (not self.states or self.states[-1].header.stamp.to_sec() < t0 + 1.2) and time.monotonic() < deadline:
+            time.sleep(0.01)
+        window = [m for m in list(self.states) if t0 <= m.header.stamp.to_sec() <= t0 + 1.2]
+        self.assertGreater(len(window), 10, "no /joint_states while the push acted")
+        low = min(u.MODEL.fk(np.array(m.position))[2] - p0[2] for m in window)
         self.assertLess(low, -0.01)
         self.wait_sim(4.0)
         self.assertLess(np.linalg.norm(self.ee() - p0), 0.002)
