@@ -42,7 +42,14 @@ class TestSimTrajectory(unittest.TestCase):
             try:
                 t = self.tf.lookup_transform("world", "xystagelink_t", stamp)
                 break
-            except (tf2_ros.ExtrapolationException, tf2_ros.LookupException, tf2_ros.ConnectivityException):
+            except tf2_ros.ExtrapolationException as e:
+                if "into the past" in str(e):   # this process's clock lags the buffer: every transform in it
+                    stamp = rospy.Time(0)         # is newer than the wanted time, so the latest one will do
+                    continue
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(0.05)
+            except (tf2_ros.LookupException, tf2_ros.ConnectivityException):
                 if time.monotonic() > deadline:
                     raise
                 time.sleep(0.05)
