@@ -12,3 +12,4 @@ catkin_package(
 )
 
 include_directories(include)
+install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
