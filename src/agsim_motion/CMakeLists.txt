@@ -13,3 +13,5 @@ catkin_package(
 
 include_directories(include)
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+# benchmarks (make bench -> rosrun agsim_motion bench): bench/bench_*.py
+catkin_install_python(PROGRAMS scripts/bench DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
