@@ -32,6 +32,9 @@ catkin_install_python(PROGRAMS scripts/bench scripts/sim_node DESTINATION ${CATK
 catkin_install_python(PROGRAMS scripts/validate test/validate_service_fuzz DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 # the one executor (agsim_sim.executor): CLI
 catkin_install_python(PROGRAMS scripts/execute DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+# motoman_driver's ROS-Industrial interface of the SIA10D in front of the simulator (agsim_sim.motoman)
+catkin_install_python(PROGRAMS scripts/motoman_driver DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(FILES config/motoman_driver.yaml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/config)
 
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
@@ -54,4 +57,7 @@ if(CATKIN_ENABLE_TESTING)
   # plan validator
   add_rostest(test/validate_service.test)
   add_rostest(test/validate_sim_node.test)
+  # motoman_driver's interface: a motoman_driver user's client (acceptance rules, enable cycle, stop_motion)
+  catkin_install_python(PROGRAMS test/nodes/test_motoman_driver.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+  add_rostest(test/motoman_driver.test)
 endif()

@@ -14,6 +14,7 @@
   <exec_depend>actionlib_msgs</exec_depend>
   <exec_depend>agsim_msgs</exec_depend>
   <exec_depend>control_msgs</exec_depend>
+  <exec_depend>industrial_msgs</exec_depend>
   <exec_depend>gazebo_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
