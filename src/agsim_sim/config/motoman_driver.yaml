@@ -5,7 +5,7 @@
 # ~config names another one; a key set as a private parameter of the node overrides the file's value.
 
 # --- the group (motoman_sia10d_support/config/joint_names_sia10d.yaml:1, loaded by
-#     motoman_sia10d_support/launch/robot_interface_streaming_sia10d.launch:13)
+#     motoman_sia10d_support/launch/robot_interface_streaming_sia10d.launch:17)
 controller_joint_names: [joint_s, joint_l, joint_e, joint_u, joint_r, joint_b, joint_t]
 
 # --- the ROS side (motion_streaming_interface: MotomanJointTrajectoryStreamer)
@@ -23,9 +23,10 @@ pos_stale_time: 1.0
 # motoman_sia10d_support/urdf/sia10d_macro.xacro:238-280, equal to agsim's arm_gantry.urdf).
 velocity_limits: {joint_s: 2.9670, joint_l: 2.9670, joint_e: 2.9670, joint_u: 2.9670, joint_r: 3.4906,
                   joint_b: 3.4906, joint_t: 6.9813}
-# points per message: motoman STREAMS one JointTrajPtFull per simple message (joint_trajectory_streamer.cpp:216-266),
+# points per message: motoman STREAMS one JointTrajPtFull per simple message
+# (motoman_driver/src/joint_trajectory_streamer.cpp:216-266),
 # so a trajectory has no point limit; the streamer pads a trajectory to min_buffer_size points
-# (industrial_robot_client/joint_trajectory_streamer.cpp:186-190), 1 for motoman
+# (motoman_driver/src/industrial_robot_client/joint_trajectory_streamer.cpp:186-190), 1 for motoman
 # (motoman_driver/include/motoman_driver/joint_trajectory_streamer.h:81). The limit per message is the JointData
 # size: at most 10 joints per point (industrial_core simple_message/include/simple_message/joint_data.h:157,
 # refused in joint_trajectory_streamer.cpp:405-407). (industrial_core's download JointTraj holds 200 points,
@@ -40,8 +41,9 @@ min_buffer_size: 1
 # subcode 3011 ROS_RESULT_INVALID_DATA_START_POS, MotoPlus/SimpleMessage.h:139). The SIA10D's pulses per radian are
 # controller parameters that the sources do not give: agsim uses this tolerance (rad, per joint) for 30 pulses.
 controller_start_tolerance: 1.0e-3
-# speed per point vs the controller's max speed (MotionServer.c:1313-1323, subcode 3013 INVALID_DATA_SPEED);
-# the controller's maxSpeed parameters are not in the sources: agsim uses velocity_limits.
+# speed per point vs the controller's max speed (MotionServer.c:1252-1257 the first point, :1311-1324 the others,
+# subcode 3013 INVALID_DATA_SPEED); the controller's maxSpeed parameters are not in the sources: agsim uses
+# velocity_limits.
 # the time of every point must be < 14400 s (MotoPlus/MotionServer.h:40 MAX_TRAJECTORY_TIME_LENGTH,
 # MotionServer.c:1135-1139, subcode 3016 INVALID_DATA_TIME)
 max_trajectory_time: 14400.0
@@ -51,15 +53,16 @@ max_trajectory_time: 14400.0
 # in_motion: points queued, or feedback farther than 30 pulses from the command (MotoPlus/Controller.c:620-660);
 # agsim: a goal executing, or |desired - actual| > in_motion_tolerance (rad) on an arm joint
 in_motion_tolerance: 1.0e-3
-# streaming lasts while the controller's queue takes points: motoman's state is STREAMING until the last point is
-# accepted (joint_trajectory_streamer.cpp:489-494), and a new trajectory meanwhile is refused with a stop
-# (industrial_robot_client/joint_trajectory_streamer.cpp:134-144). MotoROS accepts a point when the previous
-# segment is in its increment queue (MotionServer.c:1297-1300, Q_SIZE 200 increments, CtrlGroup.h:36, of one
-# interpolation period: 4 ms on the FS100, an assumption): agsim ends STREAMING this long before the trajectory's end.
+# streaming lasts while the controller's queue takes points: motoman's state is STREAMING until the last point
+# is accepted (motoman_driver/src/joint_trajectory_streamer.cpp:489-494), and a new trajectory meanwhile is
+# refused with a stop (motoman_driver/src/industrial_robot_client/joint_trajectory_streamer.cpp:134-144). MotoROS
+# accepts a point when the previous segment is in its increment queue (MotionServer.c:1297-1300; Q_SIZE 200
+# increments, CtrlGroup.h:36, of one interpolation period: 4 ms on the FS100, an assumption): agsim ends
+# STREAMING this long (s) before the trajectory's end.
 queue_lookahead: 0.8
 
-# --- joint_trajectory_action (FS100: version0 true, robot_interface_streaming_fs100.launch:9, so industrial_core's
-#     industrial_robot_client/joint_trajectory_action, robot_interface_streaming.launch:56-57)
+# --- joint_trajectory_action (FS100: version0 true, robot_interface_streaming_fs100.launch:11, so industrial_core's
+#     industrial_robot_client/joint_trajectory_action, robot_interface_streaming.launch:58-59)
 # goal threshold, rad, a FULL range as above (industrial_robot_client/src/joint_trajectory_action.cpp:43, :52;
 # param ~constraints/goal_threshold)
 goal_threshold: 0.01

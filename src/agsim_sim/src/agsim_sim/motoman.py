@@ -211,7 +211,7 @@ def controller_accept(cfg, points, command_positions):
     """MotoROS's checks of the streamed points (controller joint order); (accepted points, error text, warnings).
 
     Point 0 is compared with the controller's COMMAND position (MotionServer.c:1233-1249, 3011); every point's speed
-    with the limits (:1240-1245, :1313-1323, 3013) and time with 14400 s (:1135-1139, 3016). The points before a
+    with the limits (:1252-1257, :1311-1324, 3013) and time with 14400 s (:1135-1139, 3016). The points before a
     refused one were accepted and run. A point not after the previous one is not interpolated (:1417-1432): dropped,
     with the controller's warning.
     """
@@ -302,6 +302,7 @@ class ActionRules:
         self.time_to_check = 0.0
         self.has_moved_once = False
         self.last_feedback = None        # ROS time of the last feedback_states
+        self.last_feedback_wall = None   # and its wall time
         self.controller_alive = False
 
     def goal(self, key, joint_names, points, goal_time_tolerance, has_goal_tolerance, has_path_tolerance, now):
@@ -336,9 +337,9 @@ class ActionRules:
         """robotStatusCB (:74-78)."""
         self.has_moved_once = self.has_moved_once or in_motion == TRUE
 
-    def feedback(self, names, actual, in_motion, now):
+    def feedback(self, names, actual, in_motion, now, wall=None):
         """controllerStateCB: True when the active goal has succeeded (within goal_threshold, stopped)."""
-        self.last_feedback = now
+        self.last_feedback, self.last_feedback_wall = now, wall
         self.controller_alive = True
         if self.active is None or self.trajectory is None:
             return False
@@ -352,9 +353,14 @@ class ActionRules:
             return True
         return False
 
-    def watchdog(self, now):
-        """None, or the text with which the active goal is aborted (no feedback for watchdog_period of ROS time)."""
+    def watchdog(self, now, wall=None):
+        """None, or the text with which the active goal is aborted: no feedback for watchdog_period of ROS time
+        (upstream's timer) and, when ``wall`` is given, of wall time too (agsim: a simulation far faster than real
+        time turns a few ms of a busy process into a second of ROS time; in real time the two are the same)."""
         if self.last_feedback is not None and now - self.last_feedback <= self.cfg.watchdog_period:
+            return None
+        if wall is not None and self.last_feedback_wall is not None and \
+                wall - self.last_feedback_wall <= self.cfg.watchdog_period:
             return None
         self.controller_alive = False
         if self.active is None:

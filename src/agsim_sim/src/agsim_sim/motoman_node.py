@@ -134,7 +134,7 @@ class MotomanDriver:
                 if n not in self.names and n not in self.gantry:
                     self.gantry[n] = msg.position[k]
             st = self._status()
-            done = self.act.feedback(self.names, pos, st["in_motion"], rospy.get_time())
+            done = self.act.feedback(self.names, pos, st["in_motion"], rospy.get_time(), time.monotonic())
             gh = self.goal_handle if done else None
             if done:
                 self.goal_handle = None
@@ -157,7 +157,7 @@ class MotomanDriver:
                 fresh = self.sim_wall is not None and time.monotonic() - self.sim_wall < 3.0
                 st = self._status()
                 self.act.status(st["in_motion"])
-                why = self.act.watchdog(rospy.get_time())
+                why = self.act.watchdog(rospy.get_time(), time.monotonic())
                 gh = self.goal_handle if why else None
                 if why:
                     self.goal_handle = None

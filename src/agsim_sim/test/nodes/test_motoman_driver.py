@@ -27,6 +27,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from agsim_sim import motoman as mr
 from agsim_sim.execute import min_jerk
+from agsim_sim.executor import Executor, parse_controller_list
 
 NS = "/sia10d"
 NODE = NS + "/motoman_driver"
@@ -342,6 +343,34 @@ class MotomanDriverTest(unittest.TestCase):
         since = self.send(msg)
         self.wait_motion_done(since)
         np.testing.assert_allclose(self.w.q(), q1, atol=5e-3)
+
+    def test_14_executor_with_motoman_semantics(self):
+        # agsim_sim.executor's MoveIt-style controller_list entry for the SIA10D (config/controllers_gantry_sia10d.yaml)
+        ex = Executor(controllers=parse_controller_list([dict(name="sia10d", action_ns="joint_trajectory_action",
+                                                              default=True, semantics="motoman", joints=ARM)]))
+        try:
+            self.settle()
+            q0, q1, msg = self.move([0.1, 0, 0.1, 0, 0, 0, 0], 2.0)
+            out = ex.execute(msg)
+            self.assertTrue(out.success, out.summary())
+            self.assertLess(out.max_joint_error, 5e-3)
+            # a plan the driver refuses (missing velocities): the goal stays ACTIVE, so the executor times out
+            # on its wall-clock bound and cancels it, as it would on the real driver
+            ex.timeout_factor, ex.margin = 1.0, 1.0
+            q0, q1, msg = self.move([0.1, 0, 0, 0, 0, 0, 0], 1.0)
+            msg.points[1].velocities = []
+            since = self.w.mark()
+            out = ex.execute(msg)
+            self.assertEqual(out.error_name, "TIMEOUT", out.summary())
+            self.assertTrue(self.w.wait_log("Validation failed: Missing velocity data for trajectory pt 1", since))
+        finally:
+            ex.close()
+
+    def settle(self):
+        """Wait until the arm holds still within the start tolerance (5e-5 rad over 0.5 s of sim time)."""
+        end = time.monotonic() + WALL
+        while self.w.still() > 5e-5:
+            self.assertLess(time.monotonic(), end, "the arm never settled")
 
     def _wait_progress(self, q0, q1, frac):
         end = time.monotonic() + WALL

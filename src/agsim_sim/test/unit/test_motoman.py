@@ -199,6 +199,11 @@ def test_action_rules():
     assert a.watchdog(1.0) is None
     assert a.watchdog(1.6) == "Aborting goal because we haven't heard from the controller in 1 seconds"
     assert not a.controller_alive and a.active is None
+    # with wall time given: both clocks must have run watchdog_period without feedback
+    a.feedback(N, Q0, mr.FALSE, 2.0, wall=10.0)
+    a.goal("g7", N, traj(), 0.0, False, False, 2.0)
+    assert a.watchdog(3.5, wall=10.1) is None and a.active == "g7"
+    assert a.watchdog(3.5, wall=11.2) == "Aborting goal because we haven't heard from the controller in 1 seconds"
 
 
 def test_enable_disable_texts():
