@@ -232,6 +232,18 @@ class MotomanDriverTest(unittest.TestCase):
         msg.points[3].time_from_start = rospy.Duration(0)
         self.assert_refused(msg, "Validation failed: Missing valid timestamp data for trajectory pt 3")
 
+    def test_05b_time_not_after_previous_is_skipped_by_the_controller(self):
+        # ROS side: only a zero time is refused; MotoROS does not interpolate a segment whose time does not
+        # increase (MotionServer.c:1417-1432): the point is skipped with its console warning, the rest runs
+        self.settle()
+        q0, q1, msg = self.move([-0.05, 0, 0, 0, 0, 0.05, 0], 2.0)
+        msg.points[10].time_from_start = rospy.Duration.from_sec(0.85)    # after 0.9 s of point 9
+        since = self.send(msg)
+        self.assertTrue(self.w.wait_log("Warning: Group 0 - Time difference between endTrajData (850) and "
+                                        "startTrajData (900) is 0 or less.", since, Log.WARN), self.w.texts(since))
+        self.wait_motion_done(since)
+        np.testing.assert_allclose(self.w.q(), q1, atol=5e-3)
+
     def test_06_velocity_limit(self):
         _, _, msg = self.move([0.1, 0, 0, 0, 0, 0, 0])
         v = list(msg.points[5].velocities)
