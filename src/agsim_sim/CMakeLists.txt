@@ -2,10 +2,11 @@ cmake_minimum_required(VERSION 3.10)
 project(agsim_sim)
 
 # messages: control_msgs (the trajectory action, controller state) and agsim_msgs (sim control, contacts)
-find_package(catkin REQUIRED)
+# agsim_motion: the trajectory (agsim_motion.trajectory; the compiled loop samples its quintic_segment.hpp)
+find_package(catkin REQUIRED COMPONENTS agsim_motion)
 catkin_python_setup()
 
-catkin_package()
+catkin_package(CATKIN_DEPENDS agsim_motion)
 
 # agsim_sim._loop: the Simulator's per-step loop (JTC sample + PID + G(q) by KDL + clamp + pybullet calls)
 # compiled as a pybind11 extension, built into the devel space's python package directory like

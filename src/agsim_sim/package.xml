@@ -8,6 +8,7 @@
   <license>BSD</license>
 
   <buildtool_depend>catkin</buildtool_depend>
+  <depend>agsim_motion</depend>
   <build_depend>eigen</build_depend>
   <build_depend>pybind11-dev</build_depend>
   <depend>liborocos-kdl-dev</depend>

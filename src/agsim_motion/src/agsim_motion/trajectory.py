@@ -1,4 +1,5 @@
-"""Trajectory representation, validation and sampling with ros_controllers' JTC semantics.
+"""Trajectory representation, validation and sampling with ros_controllers' JTC semantics (one home:
+the controller, the compiled loop, the validator, AICO's timing and the planner use this segment).
 
 Reference: joint_trajectory_controller (ros_controllers, noetic), ``quintic_spline_segment.h``,
 ``init_joint_trajectory.h`` and ``stop_trajectory_builder.h``:
@@ -14,13 +15,17 @@ Reference: joint_trajectory_controller (ros_controllers, noetic), ``quintic_spli
 - a stop either holds a position or (stop_trajectory_duration > 0) ramps the desired velocity to 0.
 Checking a message and computing its segments (``validate``) needs no current state, so a node
 does it outside its control loop; ``build`` then only joins arrays (fast for 10^5 points).
-ROS-free: times are float seconds, vectors numpy arrays in the controller's joint order.
+ROS-free: times are float seconds, vectors numpy arrays in the controller's joint order. The segment
+(coefficients, evaluation, the sampling rule, exact extrema) is C++, ``agsim_motion/quintic_segment.hpp``
+and ``segment_extrema.hpp``, through ``agsim_motion._trajectory``; messages: ``agsim_motion.msg``.
 """
 import math
 from dataclasses import dataclass, field
 from typing import List, Optional
 
 import numpy as np
+
+from agsim_motion import _trajectory as _tr
 
 # Result codes, as control_msgs/FollowJointTrajectoryResult.
 SUCCESSFUL = 0
@@ -86,54 +91,38 @@ class Limits:
 
 
 # ---------------------------------------------------------------------------------------------- splines
+# The segment itself (coefficients, evaluation, the sampling rule, exact extrema) is compiled, one home:
+# include/agsim_motion/quintic_segment.hpp and segment_extrema.hpp, bound as agsim_motion._trajectory.
+def _arg(x):
+    return _NONE if x is None else x
+
+
+_NONE = np.empty(0)
+
+
 def _coefs(T, p0, p1, v0=None, v1=None, a0=None, a1=None):
     """(m, n, 6) coefficients of t**k for m segments of durations T (m,), ends (m, n) (QuinticSplineSegment).
 
-    Linear without velocities, cubic with velocities, quintic with velocities and accelerations;
-    a segment of duration <= 0 is its end state.
+    Linear without velocities, cubic with velocities, quintic with velocities and accelerations (a kind
+    needs its values at both ends); a segment of duration <= 0 is its end state.
     """
-    T = np.asarray(T, dtype=float)
-    m, n = p0.shape
-    c = np.zeros((m, n, 6))
-    ok = T > 0.0
-    Ts = np.where(ok, T, 1.0)[:, None]
-    c[:, :, 0] = np.where(ok[:, None], p0, p1)
-    T2, T3 = Ts * Ts, Ts * Ts * Ts
-    if v0 is not None and v1 is not None and a0 is not None and a1 is not None:
-        c[:, :, 1] = v0
-        c[:, :, 2] = 0.5 * a0
-        c[:, :, 3] = (20.0 * (p1 - p0) - (8.0 * v1 + 12.0 * v0) * Ts - (3.0 * a0 - a1) * T2) / (2.0 * T3)
-        c[:, :, 4] = (30.0 * (p0 - p1) + (14.0 * v1 + 16.0 * v0) * Ts + (3.0 * a0 - 2.0 * a1) * T2) / (2.0 * T3 * Ts)
-        c[:, :, 5] = (12.0 * (p1 - p0) - 6.0 * (v1 + v0) * Ts - (a0 - a1) * T2) / (2.0 * T3 * T2)
-    elif v0 is not None and v1 is not None:
-        c[:, :, 1] = v0
-        c[:, :, 2] = (3.0 * (p1 - p0) - (2.0 * v0 + v1) * Ts) / T2
-        c[:, :, 3] = (2.0 * (p0 - p1) + (v0 + v1) * Ts) / T3
-    else:
-        c[:, :, 1] = (p1 - p0) / Ts
-    c[~ok, :, 1:] = 0.0
-    return c
+    return _tr.coefficients(np.asarray(T, dtype=float).reshape(-1), p0, p1, _arg(v0), _arg(v1), _arg(a0), _arg(a1))
 
 
 def spline_coefficients(T, p0, p1, v0=None, v1=None, a0=None, a1=None):
-    """(n, 6) polynomial coefficients c[:, k] of t**k over one segment of duration ``T``."""
-    def row(x):
-        return None if x is None else np.asarray(x, dtype=float)[None, :]
-    return _coefs(np.array([float(T)]), row(p0), row(p1), row(v0), row(v1), row(a0), row(a1))[0]
+    """Polynomial coefficients c[..., k] of t**k: (n, 6) over one segment of duration ``T`` (ends (n,)), or
+    (K, n, 6) over K segments when ``T`` is (K,) and the ends (K, n)."""
+    T = np.asarray(T, dtype=float)
+    if T.ndim == 0:
+        def row(x):
+            return None if x is None else np.asarray(x, dtype=float).reshape(1, -1)
+        return _coefs(T.reshape(1), row(p0), row(p1), row(v0), row(v1), row(a0), row(a1))[0]
+    return _coefs(T, p0, p1, v0, v1, a0, a1)
 
 
 def _eval(c, s):
     """Position, velocity, acceleration (k, n) of coefficients c (k, n, 6) at local times s (k,)."""
-    s = s[:, None]
-    p = c[..., 0] + s * (c[..., 1] + s * (c[..., 2] + s * (c[..., 3] + s * (c[..., 4] + s * c[..., 5]))))
-    v = c[..., 1] + s * (2.0 * c[..., 2] + s * (3.0 * c[..., 3] + s * (4.0 * c[..., 4] + s * 5.0 * c[..., 5])))
-    a = 2.0 * c[..., 2] + s * (6.0 * c[..., 3] + s * (12.0 * c[..., 4] + s * 20.0 * c[..., 5]))
-    return p, v, a
-
-
-_BASIS = np.zeros((6, 3))   # scratch basis of Trajectory.sample (constant entries set here)
-_BASIS[0, 0] = _BASIS[1, 1] = 1.0
-_BASIS[2, 2] = 2.0
+    return _tr.evaluate(c, s)
 
 
 class Segment:
@@ -178,9 +167,17 @@ class Trajectory:
             self._blocks.append((tc, tc[:, :, 0], tp1))
         if self.starts.size != nh + (0 if tail is None else tail[0].shape[0]):
             raise ValueError("starts / ends and coefficients differ in length")
-        self._zero = np.zeros(hc.shape[1])
-        self._zero.flags.writeable = False
         self._k = 0
+
+    def blocks(self):
+        """The coefficient blocks in segment order, each (coefs (m_b, n, 6), start positions (m_b, n), end
+        positions (m_b, n)): the head, then the tail when there is one (arrays shared, not copied)."""
+        return list(self._blocks)
+
+    @property
+    def head_size(self):
+        """Number of segments in the first block (the rest are in the tail)."""
+        return self._nh
 
     @property
     def coefs(self):
@@ -256,39 +253,15 @@ class Trajectory:
         return k
 
     def sample(self, t):
-        """Desired (position, velocity, acceleration) at ``t`` (arrays shared until the next call)."""
+        """Desired (position, velocity, acceleration) at ``t`` (new arrays): the controller's rule, at rest
+        outside the active segment's span."""
         k = self.find(t)
-        t0, t1 = self.starts[k], self.ends[k]
-        c, p0, p1 = self._seg(k)
-        if t1 <= t0 or t < t0:
-            return p0, self._zero, self._zero
-        if t >= t1:
-            return p1, self._zero, self._zero
-        s = t - t0
-        s2 = s * s
-        s3 = s2 * s
-        s4 = s2 * s2
-        B = _BASIS    # rows: powers of s; columns: position, velocity, acceleration
-        B[1, 0], B[2, 0], B[3, 0], B[4, 0], B[5, 0] = s, s2, s3, s4, s4 * s
-        B[2, 1], B[3, 1], B[4, 1], B[5, 1] = 2.0 * s, 3.0 * s2, 4.0 * s3, 5.0 * s4
-        B[3, 2], B[4, 2], B[5, 2] = 6.0 * s, 12.0 * s2, 20.0 * s3
-        r = c @ B
-        return r[:, 0], r[:, 1], r[:, 2]
+        c, _, p1 = self._seg(k)
+        return _tr.sample_segment(self.starts[k], self.ends[k], c, p1, float(t))
 
     def sample_many(self, ts):
         """Vectorised ``sample``: (position, velocity, acceleration), each (len(ts), n)."""
-        ts = np.asarray(ts, dtype=float)
-        k = np.maximum(np.searchsorted(self.starts, ts, side="right") - 1, 0)
-        t0, t1 = self.starts[k], self.ends[k]
-        inside = (t1 > t0) & (ts >= t0) & (ts < t1)
-        c, p0, p1 = self.take(k)
-        p, v, a = _eval(c, np.where(inside, ts - t0, 0.0))
-        after = ~inside & (ts >= t1) & (t1 > t0)
-        p[after] = p1[after]
-        p[~inside & ~after] = p0[~inside & ~after]
-        v[~inside] = 0.0
-        a[~inside] = 0.0
-        return p, v, a
+        return _tr.sample_many(self.starts, self.ends, self._blocks, np.asarray(ts, dtype=float).reshape(-1))
 
 
 # ---------------------------------------------------------------------------------------------- messages
@@ -498,6 +471,20 @@ def from_arrays(joint_names, times, positions, velocities=None, accelerations=No
                     joint_names, limits)
 
 
+def prepared(times, positions, velocities=None, accelerations=None, stamp=0.0):
+    """A ``Prepared`` trajectory of every joint straight from arrays that are known to be finite with
+    strictly increasing times (a checked plan: the validator's re-sampling), without the message round
+    trip of ``from_arrays``; a velocity / acceleration array counts only when complete (no NaN)."""
+    times = np.asarray(times, dtype=float)
+    pos = np.asarray(positions, dtype=float)
+    m, n = pos.shape
+    vel = None if velocities is None else np.asarray(velocities, dtype=float)
+    acc = None if vel is None or accelerations is None else np.asarray(accelerations, dtype=float)
+    given = np.ones(n, dtype=bool)
+    return Prepared([f"j{i}" for i in range(n)], times, pos, vel, acc, given, np.arange(n),
+                    _segment_coefs(times, pos, vel, acc, given), float(stamp))
+
+
 def build(current, now, prep, stamp=None):
     """New Trajectory from ``prep`` (``validate()``'s output) joined onto ``current`` at time ``now``.
 
@@ -553,38 +540,7 @@ def build(current, now, prep, stamp=None):
 # ---- exact extrema of spline segments (used by agsim_aico.timing) ---------------------------------
 def segment_extrema(coefs, durations, derivative=0):
     """Exact (min, max) over each segment of the ``derivative``-th derivative (0 position, 1 velocity,
-    2 acceleration) of the polynomials ``coefs`` (K, n, 6) (spline_coefficients of K segments) over
-    [0, durations[k]]: the endpoints and the real roots inside of the next derivative (eigenvalues of
-    its companion matrix, in the normalised time s = t / T). Returns two (K, n) arrays."""
-    C = np.asarray(coefs, float)
-    T = np.asarray(durations, float).reshape(-1, 1, 1)
-    K, n, _ = C.shape
-    c = C * T ** np.arange(6)                      # coefficients in s = t / T, s in [0, 1]
-    for _ in range(derivative):
-        c = c[..., 1:] * np.arange(1, c.shape[-1])
-    scale = T[..., 0] ** -derivative
-    d = c[..., 1:] * np.arange(1, c.shape[-1])     # derivative of the polynomial whose extrema we want
-    cand = [np.zeros((K, n)), np.ones((K, n))]
-    deg = d.shape[-1] - 1
-    if deg >= 1:
-        big = np.max(np.abs(d), axis=-1)
-        lead = d[..., -1].copy()
-        tiny = np.abs(lead) < 1e-12 * big          # degree drop: a tiny leading term puts a root far outside
-        lead[tiny] = np.where(lead[tiny] < 0, -1.0, 1.0) * 1e-12 * np.maximum(big[tiny], 1e-300)
-        comp = np.zeros((K, n, deg, deg))
-        comp[..., 1:, :-1] = np.eye(deg - 1) if deg > 1 else 0.0
-        live = big > 0
-        comp[..., :, -1] = -d[..., :deg] / np.where(live, lead, 1.0)[..., None]
-        roots = np.zeros((K, n, deg), complex)
-        if live.any():
-            roots[live] = np.linalg.eigvals(comp[live])
-        ok = live[..., None] & (np.abs(roots.imag) < 1e-9) & (roots.real > 0.0) & (roots.real < 1.0)
-        for i in range(deg):
-            cand.append(np.where(ok[..., i], roots[..., i].real, 0.0))
-    S = np.stack(cand, -1)                         # (K, n, m) candidate s
-    vals = np.zeros(S.shape)
-    for k in range(c.shape[-1] - 1, -1, -1):        # Horner
-        vals = vals * S + c[..., k:k + 1]
-    vals = vals * scale[..., None]
-    return vals.min(-1), vals.max(-1)
-# ---- end of the exact-extrema block -------------------------------------------------------------
+    2 acceleration, 3 jerk) of the polynomials ``coefs`` (K, n, 6) (spline_coefficients of K segments) over
+    [0, durations[k]]: the endpoints and the real roots inside of the next derivative
+    (segment_extrema.hpp, eqs. E1-E3). Returns two (K, n) arrays."""
+    return _tr.extrema(coefs, np.asarray(durations, dtype=float).reshape(-1), int(derivative))

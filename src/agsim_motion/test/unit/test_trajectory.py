@@ -4,8 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from agsim_sim import trajectory as tj
-from agsim_sim.trajectory import JointTrajectory, Limits, Segment, Trajectory, TrajectoryError, TrajectoryPoint
+from agsim_motion import trajectory as tj
+from agsim_motion.trajectory import JointTrajectory, Limits, Segment, Trajectory, TrajectoryError, TrajectoryPoint
 
 NAMES = ["a", "b"]
 LIM = Limits(np.array([-1.0, -2.0]), np.array([1.0, 2.0]), np.array([1.0, 2.0]))

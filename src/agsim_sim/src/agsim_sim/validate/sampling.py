@@ -1,4 +1,5 @@
-"""Dense re-sampling of a plan through the controller's own trajectory module (``agsim_sim.trajectory``).
+"""Dense re-sampling of a plan through the controller's own trajectory module (``agsim_motion.trajectory``,
+its compiled segment).
 
 Between two points: linear when the plan has positions only, cubic with velocities, quintic with
 velocities and accelerations (joint_trajectory_controller's QuinticSplineSegment), as the
@@ -7,11 +8,7 @@ state exactly as the controller joins a goal (first point at t = 0 dropped, brid
 """
 import numpy as np
 
-from agsim_sim import trajectory as tj
-
-
-def _names(n):
-    return [f"j{i}" for i in range(n)]
+from agsim_motion import trajectory as tj
 
 
 def plan_trajectory(times, P, V=None, A=None):
@@ -20,8 +17,8 @@ def plan_trajectory(times, P, V=None, A=None):
     P = np.asarray(P, dtype=float)
     if times.size < 2:
         return tj.Trajectory.hold(float(times[0]) if times.size else 0.0, P[0])
-    prep = tj.from_arrays(_names(P.shape[1]), times, P, V, A)
-    return tj.Trajectory(times[:-1], times[1:], prep.coefs)
+    prep = tj.prepared(times, P, V, A)
+    return tj.Trajectory(times[:-1], times[1:], prep.coefs, P[1:])
 
 
 def as_executed(times, P, V=None, A=None, start=None):
@@ -29,7 +26,7 @@ def as_executed(times, P, V=None, A=None, start=None):
     (default: the first point) at t = 0."""
     P = np.asarray(P, dtype=float)
     q0 = P[0] if start is None else np.asarray(start, dtype=float)
-    prep = tj.from_arrays(_names(P.shape[1]), times, P, V, A)
+    prep = tj.prepared(times, P, V, A)
     traj, _, _, _ = tj.build(tj.Trajectory.hold(0.0, q0), 0.0, prep)
     return traj
 
