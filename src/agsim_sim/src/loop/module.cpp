@@ -9,6 +9,8 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
+#include <agsim_motion/quintic_segment.hpp>
+
 #include <kdl/chain.hpp>
 #include <kdl/chaindynparam.hpp>
 #include <kdl/jntarray.hpp>
@@ -192,7 +194,7 @@ class Loop {
     if (m < 1 || ends.size() != m || coefs.size() != m * n * 6 || p1.size() != m * n)
       throw std::invalid_argument("trajectory arrays differ in size");
     if (q_in.size() != n || qd_in.size() != n || g_in.size() != n) throw std::invalid_argument("state: wrong size");
-    const double *st = starts.data(), *en = ends.data(), *C = coefs.data(), *P1 = p1.data();
+    const agsim_motion::SegmentsView traj{starts.data(), ends.data(), coefs.data(), p1.data(), m, n};
     const double *pp = path_pos.data(), *pv = path_vel.size() == n ? path_vel.data() : nullptr;
     Arr q(n), qd(n), g_cache(n), out(std::vector<py::ssize_t>{7, n});
     double *Q = q.mutable_data(), *QD = qd.mutable_data(), *G = g_cache.mutable_data(), *O = out.mutable_data();
@@ -212,26 +214,8 @@ class Loop {
     for (; done < count; ++done) {
       const double now = static_cast<double>(steps * dt_ns_) * 1e-9;
       const double dt = has_last ? now - last_time : 0.0;
-      // Trajectory.sample: the last segment starting at or before now (the first before any)
-      py::ssize_t k = std::upper_bound(st, st + m, now) - st - 1;
-      if (k < 0) k = 0;
-      const double t0 = st[k], t1 = en[k];
-      const double* c = C + k * n * 6;
-      if (t1 <= t0 || now < t0 || now >= t1) {
-        const bool before = t1 <= t0 || now < t0;
-        for (int j = 0; j < n; ++j) {
-          qdes[j] = before ? c[6 * j] : P1[k * n + j];
-          qddes[j] = qdddes[j] = 0.0;
-        }
-      } else {
-        const double s = now - t0, s2 = s * s, s3 = s2 * s, s4 = s2 * s2, s5 = s4 * s;
-        for (int j = 0; j < n; ++j) {
-          const double* a = c + 6 * j;
-          qdes[j] = a[0] + a[1] * s + a[2] * s2 + a[3] * s3 + a[4] * s4 + a[5] * s5;
-          qddes[j] = a[1] + a[2] * (2.0 * s) + a[3] * (3.0 * s2) + a[4] * (4.0 * s3) + a[5] * (5.0 * s4);
-          qdddes[j] = a[2] * 2.0 + a[3] * (6.0 * s) + a[4] * (12.0 * s2) + a[5] * (20.0 * s3);
-        }
-      }
+      // Trajectory.sample: the controller's segment and sampling rule, agsim_motion/quintic_segment.hpp
+      agsim_motion::sample(traj, now, qdes, qddes, qdddes);
       for (int j = 0; j < n; ++j) {
         e[j] = qdes[j] - Q[j];
         ed[j] = qddes[j] - QD[j];
