@@ -35,7 +35,6 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 import rospy  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
-from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint  # noqa: E402
 
 from agsim_aico import AICO, arm, obstacles, planner, timing  # noqa: E402
 from agsim_aico.defaults import ARM_OPTIONS  # noqa: E402
@@ -44,6 +43,7 @@ from agsim_aico.requests import (REACH_TOLERANCE, finite_vector, joint_start_err
 from agsim_msgs.srv import (PlanReach, PlanReachResponse, PlanTracking, PlanTrackingResponse,  # noqa: E402
                             SetObstacles, SetObstaclesResponse)
 from agsim_description import load_model  # noqa: E402
+from agsim_motion.msg import to_msg as trajectory_msg  # noqa: E402
 
 
 class AicoNode:
@@ -199,16 +199,7 @@ class AicoNode:
 
     def to_msg(self, t, X, V, A=None):
         """The plan as a JointTrajectory (positions, velocities and, if given, accelerations)."""
-        msg = JointTrajectory()
-        msg.header.stamp = rospy.Time.now()
-        msg.joint_names = list(self.robot.joint_names)
-        for k, q in enumerate(X):
-            p = JointTrajectoryPoint(positions=list(map(float, q)), velocities=list(map(float, V[k])),
-                                     time_from_start=rospy.Duration.from_sec(float(t[k])))
-            if A is not None:
-                p.accelerations = list(map(float, A[k]))
-            msg.points.append(p)
-        return msg
+        return trajectory_msg(self.robot.joint_names, t, X, V, A, stamp=rospy.Time.now())
 
     def execute(self, resp, traj, target):
         """Execute the plan through agsim_sim.executor; the outcome goes into the response."""

@@ -21,10 +21,11 @@ import rospy  # noqa: E402
 from control_msgs.msg import JointTrajectoryControllerState  # noqa: E402
 from geometry_msgs.msg import PointStamped  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
-from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint  # noqa: E402
+from trajectory_msgs.msg import JointTrajectory  # noqa: E402
 
 from agsim_aico.receding import RecedingHorizon  # noqa: E402
 from agsim_description import load_model  # noqa: E402
+from agsim_motion.msg import to_msg as trajectory_msg  # noqa: E402
 
 
 class RecedingNode:
@@ -112,12 +113,8 @@ class RecedingNode:
                       ", MISSED (last plan kept)" if c.missed else "")
         if plan is None:
             return
-        msg = JointTrajectory()
-        msg.header.stamp = rospy.Time.from_sec(stamp)
-        msg.joint_names = self.names
-        for tt, p, v in zip(plan.times, plan.positions, plan.velocities):
-            msg.points.append(JointTrajectoryPoint(positions=p.tolist(), velocities=v.tolist(),
-                                                   time_from_start=rospy.Duration.from_sec(tt - t)))
+        msg = trajectory_msg(self.names, np.asarray(plan.times, dtype=float) - t, plan.positions, plan.velocities,
+                             stamp=rospy.Time.from_sec(stamp))
         self.pub.publish(msg)
 
     def spin(self):

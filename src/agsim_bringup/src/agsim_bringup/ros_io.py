@@ -8,8 +8,6 @@ import signal
 import subprocess
 import time
 
-import numpy as np
-
 SIM_ACTION = "/arm_gantry_controller/follow_joint_trajectory"
 SIM_RESET = "/sim/reset"
 RECORD_TOPICS = [
@@ -92,33 +90,14 @@ def joint_state_msg(names, q):
 
 def trajectory_msg(names, t, q, qd=None, qdd=None):
     """trajectory_msgs/JointTrajectory with stamp 0 (start now)."""
-    import rospy
-    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
-    msg = JointTrajectory()
-    msg.joint_names = list(names)
-    for k in range(len(t)):
-        p = JointTrajectoryPoint()
-        p.positions = [float(v) for v in q[k]]
-        if qd is not None:
-            p.velocities = [float(v) for v in qd[k]]
-        if qdd is not None:
-            p.accelerations = [float(v) for v in qdd[k]]
-        p.time_from_start = rospy.Duration.from_sec(float(t[k]))
-        msg.points.append(p)
-    return msg
+    from agsim_motion.msg import to_msg
+    return to_msg(names, t, q, qd, qdd)
 
 
 def trajectory_arrays(msg):
     """(names, t (N,), q (N, n), qd or None, qdd or None) of a JointTrajectory message."""
-    names = list(msg.joint_names)
-    t = np.array([p.time_from_start.to_sec() for p in msg.points])
-    q = np.array([list(p.positions) for p in msg.points])
-    n = len(names)
-    qd = np.array([list(p.velocities) for p in msg.points]) if msg.points and all(
-        len(p.velocities) == n for p in msg.points) else None
-    qdd = np.array([list(p.accelerations) for p in msg.points]) if msg.points and all(
-        len(p.accelerations) == n for p in msg.points) else None
-    return names, t, q, qd, qdd
+    from agsim_motion.msg import arrays
+    return arrays(msg)
 
 
 def trajectory_in_order(msg, names):

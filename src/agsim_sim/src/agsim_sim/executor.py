@@ -165,21 +165,8 @@ def split_joints(controllers, joint_names):
 
 def sub_trajectory(msg, idx):
     """The columns ``idx`` of a JointTrajectory (same header and times)."""
-    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
-    out = JointTrajectory()
-    out.header = msg.header
-    out.joint_names = [msg.joint_names[k] for k in idx]
-    for p in msg.points:
-        q = JointTrajectoryPoint(time_from_start=p.time_from_start)
-        q.positions = [p.positions[k] for k in idx]
-        if p.velocities:
-            q.velocities = [p.velocities[k] for k in idx]
-        if p.accelerations:
-            q.accelerations = [p.accelerations[k] for k in idx]
-        if p.effort:
-            q.effort = [p.effort[k] for k in idx]
-        out.points.append(q)
-    return out
+    from agsim_motion.msg import columns
+    return columns(msg, idx)
 
 
 @dataclass
@@ -509,15 +496,5 @@ class Executor:
 
 def trajectory_from_plan(plan):
     """trajectory_msgs/JointTrajectory of an agsim_sim.validate.plan.Plan (stamp 0: start now)."""
-    import rospy
-    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
-    msg = JointTrajectory(joint_names=list(plan.joint_names))
-    for k, t in enumerate(plan.times):
-        p = JointTrajectoryPoint(positions=[float(v) for v in plan.positions[k]],
-                                 time_from_start=rospy.Duration.from_sec(float(t)))
-        if plan.velocities is not None:
-            p.velocities = [float(v) for v in plan.velocities[k]]
-        if plan.accelerations is not None:
-            p.accelerations = [float(v) for v in plan.accelerations[k]]
-        msg.points.append(p)
-    return msg
+    from agsim_motion.msg import to_msg
+    return to_msg(plan.joint_names, plan.times, plan.positions, plan.velocities, plan.accelerations)

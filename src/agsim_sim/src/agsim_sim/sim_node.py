@@ -46,7 +46,7 @@ from std_srvs.srv import Empty, EmptyResponse
 from control_msgs.msg import (FollowJointTrajectoryAction, FollowJointTrajectoryFeedback,
                               FollowJointTrajectoryResult, JointTrajectoryControllerState)
 from control_msgs.srv import QueryTrajectoryState, QueryTrajectoryStateResponse
-from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg, JointTrajectoryPoint
+from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 
 from agsim_description import config_dir, load_model, urdf_path
 from agsim_sim import trajectory as tj
@@ -54,14 +54,13 @@ from agsim_sim.controller import Goal, JointToleranceSpec
 from agsim_msgs.msg import Contact, Contacts, SimStatus
 from agsim_msgs.srv import ResetJoints, ResetJointsResponse, StepSimulation, StepSimulationResponse
 from agsim_sim.sim import Simulator
-from agsim_sim.trajectory import JointTrajectory, TrajectoryError, TrajectoryPoint
+from agsim_sim.trajectory import TrajectoryError
+from agsim_motion import msg as motion_msg
 
 
 def trajectory_from_msg(msg):
     """trajectory_msgs/JointTrajectory -> ROS-free JointTrajectory (stamp in s, 0 = now)."""
-    pts = [TrajectoryPoint(p.time_from_start.to_sec(), list(p.positions), list(p.velocities) or None,
-                           list(p.accelerations) or None) for p in msg.points]
-    return JointTrajectory(list(msg.joint_names), pts, msg.header.stamp.to_sec())
+    return motion_msg.from_msg(msg)
 
 
 def _tolerances(lst):
@@ -69,13 +68,7 @@ def _tolerances(lst):
 
 
 def _point(pos, vel=None, acc=None):
-    p = JointTrajectoryPoint()
-    p.positions = pos.tolist()
-    if vel is not None:
-        p.velocities = vel.tolist()
-    if acc is not None:
-        p.accelerations = acc.tolist()
-    return p
+    return motion_msg.point(pos, vel, acc)
 
 
 class SimNode:
