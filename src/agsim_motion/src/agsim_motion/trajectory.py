@@ -115,8 +115,8 @@ def spline_coefficients(T, p0, p1, v0=None, v1=None, a0=None, a1=None):
     T = np.asarray(T, dtype=float)
     if T.ndim == 0:
         def row(x):
-            return None if x is None else np.asarray(x, dtype=float).reshape(1, -1)
-        return _coefs(T.reshape(1), row(p0), row(p1), row(v0), row(v1), row(a0), row(a1))[0]
+            return _NONE if x is None else np.asarray(x, dtype=float).reshape(1, -1)
+        return _tr.coefficients(T.reshape(1), row(p0), row(p1), row(v0), row(v1), row(a0), row(a1))[0]
     return _coefs(T, p0, p1, v0, v1, a0, a1)
 
 
