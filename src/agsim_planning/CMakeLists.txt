@@ -7,6 +7,7 @@ add_compile_options(-Wall -Wextra)
 
 find_package(catkin REQUIRED COMPONENTS
   agsim_description
+  agsim_motion
   agsim_msgs
   geometry_msgs
   kdl_parser
@@ -32,7 +33,7 @@ find_library(BULLET_MATH_LIBRARY LinearMath REQUIRED)
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES ${PROJECT_NAME}_core
-  CATKIN_DEPENDS agsim_msgs geometry_msgs roscpp sensor_msgs shape_msgs std_msgs std_srvs trajectory_msgs
+  CATKIN_DEPENDS agsim_motion agsim_msgs geometry_msgs roscpp sensor_msgs shape_msgs std_msgs std_srvs trajectory_msgs
     visualization_msgs
   DEPENDS EIGEN3 OMPL orocos_kdl
 )
@@ -65,7 +66,12 @@ add_executable(${PROJECT_NAME}_bench src/bench.cpp)
 set_target_properties(${PROJECT_NAME}_bench PROPERTIES OUTPUT_NAME bench)
 target_link_libraries(${PROJECT_NAME}_bench ${orocos_kdl_LIBRARIES} ${PROJECT_NAME}_core ${catkin_LIBRARIES})
 
-install(TARGETS ${PROJECT_NAME}_bench ${PROJECT_NAME}_core ${PROJECT_NAME}_node
+# RRT plans to random goals timed two ways, for agsim_motion's bench (bench_planner_timing.py)
+add_executable(${PROJECT_NAME}_timing_population src/timing_population.cpp)
+set_target_properties(${PROJECT_NAME}_timing_population PROPERTIES OUTPUT_NAME timing_population)
+target_link_libraries(${PROJECT_NAME}_timing_population ${orocos_kdl_LIBRARIES} ${PROJECT_NAME}_core ${catkin_LIBRARIES})
+
+install(TARGETS ${PROJECT_NAME}_bench ${PROJECT_NAME}_core ${PROJECT_NAME}_node ${PROJECT_NAME}_timing_population
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}

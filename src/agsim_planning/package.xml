@@ -11,6 +11,7 @@
   <buildtool_depend>catkin</buildtool_depend>
   <build_depend>agsim_description</build_depend>
 
+  <depend>agsim_motion</depend>
   <depend>agsim_msgs</depend>
   <depend>bullet</depend>
   <depend>eigen</depend>

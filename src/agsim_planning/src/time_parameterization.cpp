@@ -1,5 +1,8 @@
 #include "agsim_planning/time_parameterization.h"
 
+#include <agsim_motion/quintic_segment.hpp>
+#include <agsim_motion/segment_extrema.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -32,38 +35,39 @@ double fdAcc(const std::vector<Config>& q, const std::vector<double>& T, std::si
   return (w_next - w_prev) / dt;
 }
 
-// Quintic coefficients c3, c4, c5 of the segment p0 + v0 t + a0/2 t^2 + c3 t^3 + c4 t^4 + c5 t^5 (the
-// controller's spline, ros_controllers' quintic_spline_segment.h) matching p, v, a at both ends.
-struct Quintic
+// The controller's quintic of joint j on segment k (agsim_motion/quintic_segment.hpp, ros_controllers'
+// quintic_spline_segment.h) matching position, velocity and acceleration at both points.
+double segmentDuration(const Trajectory& traj, std::size_t k)
 {
-  double p0, v0, a0, c3, c4, c5;
-  Quintic(double p0_, double v0_, double a0_, double p1, double v1, double a1, double T) : p0(p0_), v0(v0_), a0(a0_)
-  {
-    const double T2 = T * T, T3 = T2 * T, T4 = T3 * T, T5 = T4 * T;
-    c3 = (20 * (p1 - p0) - (8 * v1 + 12 * v0) * T - (3 * a0 - a1) * T2) / (2 * T3);
-    c4 = (-30 * (p1 - p0) + (14 * v1 + 16 * v0) * T + (3 * a0 - 2 * a1) * T2) / (2 * T4);
-    c5 = (12 * (p1 - p0) - 6 * (v1 + v0) * T - (a0 - a1) * T2) / (2 * T5);
-  }
-  double pos(double t) const
-  {
-    const double t2 = t * t, t3 = t2 * t;
-    return p0 + v0 * t + 0.5 * a0 * t2 + c3 * t3 + c4 * t2 * t2 + c5 * t3 * t2;
-  }
-};
+  return traj.time[k + 1] - traj.time[k];
+}
 
-// largest distance (m or rad) by which the spline of joint j on segment k leaves [lower, upper]
+void segmentCoefs(const Trajectory& traj, std::size_t k, std::size_t j, double* c)
+{
+  agsim_motion::segment_coefficients(agsim_motion::SegmentKind::Quintic, segmentDuration(traj, k),
+                                     traj.position[k][j], traj.position[k + 1][j], traj.velocity[k][j],
+                                     traj.velocity[k + 1][j], traj.acceleration[k][j], traj.acceleration[k + 1][j], c);
+}
+
+// largest distance (m or rad) by which the spline of joint j on segment k leaves [lower, upper]: its exact
+// extrema (agsim_motion/segment_extrema.hpp). At rest at both points the spline is the 10-15-6 blend,
+// monotone between the points, so its extrema are the points themselves.
 double segmentExcess(const Trajectory& traj, const JointLimits& l, std::size_t k, std::size_t j)
 {
-  const double T = traj.time[k + 1] - traj.time[k];
-  Quintic s(traj.position[k][j], traj.velocity[k][j], traj.acceleration[k][j], traj.position[k + 1][j],
-            traj.velocity[k + 1][j], traj.acceleration[k + 1][j], T);
-  double e = 0.0;
-  for (int i = 0; i <= 32; ++i)
+  double lo, hi;
+  if (traj.velocity[k][j] == 0.0 && traj.velocity[k + 1][j] == 0.0 && traj.acceleration[k][j] == 0.0 &&
+      traj.acceleration[k + 1][j] == 0.0)
   {
-    const double p = s.pos(T * i / 32.0);
-    e = std::max(e, std::max(l.lower - p, p - l.upper));
+    lo = std::min(traj.position[k][j], traj.position[k + 1][j]);
+    hi = std::max(traj.position[k][j], traj.position[k + 1][j]);
   }
-  return e;
+  else
+  {
+    double c[6];
+    segmentCoefs(traj, k, j, c);
+    agsim_motion::segment_extrema(c, segmentDuration(traj, k), 0, &lo, &hi);
+  }
+  return std::max(0.0, std::max(l.lower - lo, hi - l.upper));
 }
 
 // Where a joint's spline leaves its position range between two points (a joint resting at a limit
@@ -81,7 +85,7 @@ void keepSplinesInRange(Trajectory& traj, const std::vector<JointLimits>& limits
         {
           for (std::size_t m : { k, k + 1 })
             traj.velocity[m][j] = traj.acceleration[m][j] = 0.0;
-          changed = true;
+          changed = true;  // (a segment at rest at both points has no excess: each pass zeroes more)
         }
     if (!changed)
       break;
@@ -99,31 +103,22 @@ double splinePositionExcess(const Trajectory& traj, const std::vector<JointLimit
 }
 
 /// Largest ratios to the (scaled) limits of the velocity and the acceleration of the quintic splines
-/// that join the points (what the trajectory controller commands between them), sampled.
+/// that join the points (what the trajectory controller commands between them): their exact extrema.
 void splineRatios(const Trajectory& traj, const std::vector<JointLimits>& limits, const TimingOptions& o,
                   double* velocity_ratio, double* acceleration_ratio)
 {
   double vr = 0.0, ar = 0.0;
   for (std::size_t k = 0; k + 1 < traj.size(); ++k)
-  {
-    const double T = traj.time[k + 1] - traj.time[k], T2 = T * T, T3 = T2 * T, T4 = T3 * T, T5 = T4 * T;
     for (std::size_t j = 0; j < limits.size(); ++j)
     {
-      const double p0 = traj.position[k][j], v0 = traj.velocity[k][j], a0 = traj.acceleration[k][j];
-      const double p1 = traj.position[k + 1][j], v1 = traj.velocity[k + 1][j], a1 = traj.acceleration[k + 1][j];
-      const double c3 = (20 * (p1 - p0) - (8 * v1 + 12 * v0) * T - (3 * a0 - a1) * T2) / (2 * T3);
-      const double c4 = (-30 * (p1 - p0) + (14 * v1 + 16 * v0) * T + (3 * a0 - 2 * a1) * T2) / (2 * T4);
-      const double c5 = (12 * (p1 - p0) - 6 * (v1 + v0) * T - (a0 - a1) * T2) / (2 * T5);
-      for (int i = 1; i < 16; ++i)
-      {
-        const double t = T * i / 16.0, t2 = t * t, t3 = t2 * t;
-        const double v = v0 + a0 * t + 3 * c3 * t2 + 4 * c4 * t3 + 5 * c5 * t2 * t2;
-        const double a = a0 + 6 * c3 * t + 12 * c4 * t2 + 20 * c5 * t3;
-        vr = std::max(vr, std::fabs(v) / (o.velocity_scaling * limits[j].max_velocity));
-        ar = std::max(ar, std::fabs(a) / (o.acceleration_scaling * limits[j].max_acceleration));
-      }
+      double c[6], lo, hi;
+      segmentCoefs(traj, k, j, c);
+      const double T = segmentDuration(traj, k);
+      agsim_motion::segment_extrema(c, T, 1, &lo, &hi);
+      vr = std::max(vr, std::max(-lo, hi) / (o.velocity_scaling * limits[j].max_velocity));
+      agsim_motion::segment_extrema(c, T, 2, &lo, &hi);
+      ar = std::max(ar, std::max(-lo, hi) / (o.acceleration_scaling * limits[j].max_acceleration));
     }
-  }
   *velocity_ratio = vr;
   *acceleration_ratio = ar;
 }
@@ -136,20 +131,37 @@ Trajectory timeParameterize(const std::vector<Config>& path, const std::vector<J
   // the points overshoot that near the profile's corners (up to ~30 % in acceleration), and may leave
   // the position range where a joint rests at a limit. Keep the splines in range, tighten the limits by
   // the overshoot and parameterise again until the splines themselves are within them.
+  // The plan starts and ends at rest with zero acceleration: the controller's first segment from a robot
+  // at rest at the first point is then the plan's own first segment. The ratios are the splines' exact
+  // peaks, and a last uniform time scaling by k (velocities / k, accelerations / k^2: the same path, the
+  // same position range) puts them within the limits by construction.
   TimingOptions o = options;
   Trajectory traj;
+  double vr = 0.0, ar = 0.0;
   for (int iter = 0; iter < 8; ++iter)
   {
     traj = timeParameterizePoints(path, limits, o);
+    if (traj.size() >= 2)
+      for (std::size_t j = 0; j < limits.size(); ++j)
+        traj.acceleration.front()[j] = traj.acceleration.back()[j] = 0.0;
     keepSplinesInRange(traj, limits);
-    double vr = 0.0, ar = 0.0;
     splineRatios(traj, limits, options, &vr, &ar);
-    if (vr <= 1.0 + 1e-6 && ar <= 1.0 + 1e-6)
-      break;
-    if (vr > 1.0 + 1e-6)
+    if (vr <= 1.0 && ar <= 1.0)
+      return traj;
+    if (vr > 1.0)
       o.velocity_scaling /= vr * 1.002;
-    if (ar > 1.0 + 1e-6)
+    if (ar > 1.0)
       o.acceleration_scaling /= ar * 1.002;
+  }
+  const double k = std::max(std::sqrt(ar), vr) * (1.0 + 1e-9);
+  for (std::size_t i = 0; i < traj.size(); ++i)
+  {
+    traj.time[i] *= k;
+    for (std::size_t j = 0; j < limits.size(); ++j)
+    {
+      traj.velocity[i][j] /= k;
+      traj.acceleration[i][j] /= k * k;
+    }
   }
   return traj;
 }

@@ -415,6 +415,104 @@ TEST(TimeParameterization, SplinesInRangePopulation)
   }
 }
 
+// issue 19: the controller's quintic peaks between samples; the ratios are its exact extrema
+namespace
+{
+// independent truth: the quintic's coefficients from its 6x6 boundary-value system, and its acceleration
+Eigen::Matrix<double, 6, 1> quinticCoefs(double p0, double v0, double a0, double p1, double v1, double a1, double T)
+{
+  Eigen::Matrix<double, 6, 6> M;
+  M << 1, 0, 0, 0, 0, 0,  //
+      0, 1, 0, 0, 0, 0,   //
+      0, 0, 2, 0, 0, 0,   //
+      1, T, T * T, std::pow(T, 3), std::pow(T, 4), std::pow(T, 5),  //
+      0, 1, 2 * T, 3 * T * T, 4 * std::pow(T, 3), 5 * std::pow(T, 4),  //
+      0, 0, 2, 6 * T, 12 * T * T, 20 * std::pow(T, 3);
+  Eigen::Matrix<double, 6, 1> b;
+  b << p0, v0, a0, p1, v1, a1;
+  return M.fullPivLu().solve(b);
+}
+
+double accelerationAt(const Eigen::Matrix<double, 6, 1>& c, double t)
+{
+  return 2 * c[2] + 6 * c[3] * t + 12 * c[4] * t * t + 20 * c[5] * t * t * t;
+}
+
+// largest |acceleration| of joint j's splines over the trajectory, sampled `per_segment` + 1 times a segment
+double sampledPeakAcceleration(const agsim_planning::Trajectory& t, std::size_t j, int per_segment)
+{
+  double peak = 0.0;
+  for (std::size_t k = 0; k + 1 < t.size(); ++k)
+  {
+    const double T = t.time[k + 1] - t.time[k];
+    auto c = quinticCoefs(t.position[k][j], t.velocity[k][j], t.acceleration[k][j], t.position[k + 1][j],
+                          t.velocity[k + 1][j], t.acceleration[k + 1][j], T);
+    for (int i = 0; i <= per_segment; ++i)
+      peak = std::max(peak, std::fabs(accelerationAt(c, T * i / per_segment)));
+  }
+  return peak;
+}
+}  // namespace
+
+// one segment whose acceleration peaks between the 16 samples a segment the ratios used to check: the
+// ratio is the exact peak (dense sampling, 20000 a segment), above what the samples see
+TEST(TimeParameterization, SplineRatiosAreExactPeaksBetweenSamples)
+{
+  std::vector<agsim_planning::JointLimits> lim(1);
+  lim[0].name = "j";
+  lim[0].lower = -10;
+  lim[0].upper = 10;
+  lim[0].max_velocity = 10.0;
+  lim[0].max_acceleration = 1.0;
+  agsim_planning::Trajectory t;
+  t.time = { 0.0, 1.0 };
+  t.position = { { 0.0 }, { 0.3 } };
+  t.velocity = { { 0.0 }, { 0.75 } };
+  t.acceleration = { { 0.0 }, { -0.2 } };
+  double vr, ar;
+  agsim_planning::splineRatios(t, lim, {}, &vr, &ar);
+  const double dense = sampledPeakAcceleration(t, 0, 20000), old = sampledPeakAcceleration(t, 0, 16);
+  EXPECT_NEAR(ar, dense, 1e-7);
+  EXPECT_GT(ar, old + 1e-3) << "the peak is not between the samples: the case proves nothing";
+}
+
+// a population of random 2-joint polylines: the splines the controller executes (dense sampling, 2000 a
+// segment) are within the acceleration limits, and start and end at rest with zero acceleration
+TEST(TimeParameterization, ExecutedSplinesWithinAccelerationLimitsPopulation)
+{
+  std::vector<agsim_planning::JointLimits> lim(2);
+  for (auto& l : lim)
+  {
+    l.name = "j";
+    l.lower = -5.0;
+    l.upper = 5.0;
+    l.max_velocity = 1.0;
+    l.max_acceleration = 1.0;
+  }
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  int over_before = 0;
+  for (int trial = 0; trial < 30; ++trial)
+  {
+    std::vector<Config> path = { { u(rng), u(rng) } };
+    for (int k = 0; k < 4; ++k)
+      path.push_back({ u(rng), u(rng) });
+    auto t = agsim_planning::timeParameterize(path, lim, {});
+    ASSERT_GE(t.size(), 2u);
+    for (std::size_t j = 0; j < 2; ++j)
+    {
+      EXPECT_LE(sampledPeakAcceleration(t, j, 2000), 1.0 + 1e-9) << "trial " << trial << " joint " << j;
+      EXPECT_EQ(t.acceleration.front()[j], 0.0);
+      EXPECT_EQ(t.acceleration.back()[j], 0.0);
+      EXPECT_EQ(t.velocity.front()[j], 0.0);
+    }
+    // what the points alone promise: the finite-difference profile's splines leave the limit
+    auto points = agsim_planning::timeParameterizePoints(path, lim, {});
+    over_before += sampledPeakAcceleration(points, 0, 200) > 1.0 + 1e-6 ? 1 : 0;
+  }
+  EXPECT_GT(over_before, 0) << "no trial overshoots without the spline check: the population proves nothing";
+}
+
 // rows 4, 5, 8: resolution and obstacle sizes bounded below; the dense check bounded in samples and time;
 // a check that cannot run says so; an empty trajectory is refused
 TEST_F(Fixture, DenseCheckBoundsNeverValidUnchecked)

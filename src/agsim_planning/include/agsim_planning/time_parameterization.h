@@ -3,7 +3,9 @@
 // segments' velocity/acceleration limits and a corner-speed limit), lowering the speed at any node
 // whose finite-difference joint acceleration (tangential plus the corner's normal part) is over a
 // limit and passing again, and finally stretching segments if any node is still over. Zero velocity
-// at both ends; strictly increasing times.
+// and acceleration at both ends; strictly increasing times. The quintic splines the controller draws
+// between the points (agsim_motion/quintic_segment.hpp) are checked by their exact extrema
+// (agsim_motion/segment_extrema.hpp), not sampled.
 #ifndef AGSIM_PLANNING_TIME_PARAMETERIZATION_H
 #define AGSIM_PLANNING_TIME_PARAMETERIZATION_H
 
@@ -38,12 +40,12 @@ Trajectory timeParameterizePoints(const std::vector<Config>& path, const std::ve
                                   const TimingOptions& options);
 
 /// Largest ratios to the scaled limits of the velocity and acceleration of the quintic splines between
-/// the points (what the trajectory controller executes); timeParameterize keeps both <= 1.
+/// the points (what the trajectory controller executes; exact extrema); timeParameterize keeps both <= 1.
 void splineRatios(const Trajectory& traj, const std::vector<JointLimits>& limits, const TimingOptions& options,
                   double* velocity_ratio, double* acceleration_ratio);
 
 /// Largest distance (m or rad) by which a quintic spline between the points leaves a joint's position
-/// range [lower, upper] (sampled); timeParameterize keeps it 0.
+/// range [lower, upper] (exact extrema); timeParameterize keeps it 0.
 double splinePositionExcess(const Trajectory& traj, const std::vector<JointLimits>& limits);
 
 /// Largest ratio of |segment velocity| to its limit and of |finite-difference acceleration| to its
