@@ -7,6 +7,8 @@ project(agsim_motion)
 find_package(catkin REQUIRED)
 catkin_python_setup()
 
+# (the trajectory is header-only; its one library is the Python module _trajectory, not for linking)
+#catkin_lint: ignore missing_export_lib
 catkin_package(
   INCLUDE_DIRS include
 )

@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 namespace agsim_motion
 {
@@ -24,11 +25,14 @@ inline double horner(const double* g, int deg, double s)
   return r;
 }
 
-/// The one root in (lo, hi) of g (degree deg), monotone there, with g(lo) = glo and g(hi) of opposite sign
-/// (eq. E2: Newton steps kept inside the bracket, else bisection; ~6 steps to full precision).
-inline double bracketed_root(const double* g, const double* dg, int deg, double lo, double hi, double glo)
+/// The one root in (lo, hi) of g (degree deg), monotone there, with g(lo) = glo and g(hi) = ghi of opposite
+/// signs (eq. E2: from the secant point, Newton steps kept inside the bracket, else bisection; a step below
+/// 1e-10 ends it, the root then good to ~1e-20 where g' is not small).
+inline double bracketed_root(const double* g, const double* dg, int deg, double lo, double hi, double glo, double ghi)
 {
-  double x = 0.5 * (lo + hi);
+  double x = lo - glo * (hi - lo) / (ghi - glo);
+  if (!(x > lo && x < hi))
+    x = 0.5 * (lo + hi);
   for (int it = 0; it < 100; ++it)
   {
     const double gx = horner(g, deg, x);
@@ -42,30 +46,51 @@ inline double bracketed_root(const double* g, const double* dg, int deg, double 
     double nx = d != 0.0 ? x - gx / d : lo - 1.0;
     if (!(nx > lo && nx < hi))
       nx = 0.5 * (lo + hi);
-    if (std::fabs(nx - x) <= 4e-16 * std::max(1.0, std::fabs(x)) || hi - lo <= 4e-16)
+    if (std::fabs(nx - x) <= 1e-10)
       return nx;
     x = nx;
   }
   return x;
 }
 
+/// Sign-changing real roots in (0, 1) of g0 + g1 s + g2 s^2 (the stable closed form; a tiny g2 only moves
+/// a root far outside), ascending; returns their count.
+inline int quadratic_roots_in_unit(const double* g, double* roots)
+{
+  const double a = g[2], b = g[1], c = g[0];
+  if (a == 0.0)
+  {
+    if (b == 0.0)
+      return 0;
+    const double r = -c / b;
+    roots[0] = r;
+    return r > 0.0 && r < 1.0 ? 1 : 0;
+  }
+  const double disc = b * b - 4.0 * a * c;
+  if (!(disc > 0.0))
+    return 0;  // no real root, or a double one (no sign change)
+  const double q = -0.5 * (b + std::copysign(std::sqrt(disc), b));
+  double r1 = q / a, r2 = q != 0.0 ? c / q : -r1;
+  if (r1 > r2)
+    std::swap(r1, r2);
+  int count = 0;
+  for (double r : { r1, r2 })
+    if (r > 0.0 && r < 1.0)
+      roots[count++] = r;
+  return count;
+}
+
 /// Sign-changing real roots in (0, 1) of g (degree deg <= 4, coefficients of s^k), ascending; returns
-/// their count (<= deg). Eq. E1's recursion: the roots of g' split [0, 1] into pieces where g is monotone.
+/// their count (<= deg). Eq. E1's recursion: the roots of g' split [0, 1] into pieces where g is monotone;
+/// a quadratic's roots are its closed form.
 inline int roots_in_unit(const double* g, int deg, double* roots)
 {
   if (deg <= 0)
     return 0;
-  if (deg == 1)
+  if (deg <= 2)
   {
-    if (g[1] == 0.0)
-      return 0;
-    const double r = -g[0] / g[1];
-    if (r > 0.0 && r < 1.0)
-    {
-      roots[0] = r;
-      return 1;
-    }
-    return 0;
+    const double q[3] = { g[0], g[1], deg == 2 ? g[2] : 0.0 };
+    return quadratic_roots_in_unit(q, roots);
   }
   double dg[4];
   for (int k = 1; k <= deg; ++k)
@@ -81,7 +106,7 @@ inline int roots_in_unit(const double* g, int deg, double* roots)
     const double a = crit[i], b = crit[i + 1];
     const double gb = horner(g, deg, b);
     if ((ga < 0.0 && gb > 0.0) || (ga > 0.0 && gb < 0.0))
-      roots[count++] = bracketed_root(g, dg, deg, a, b, ga);
+      roots[count++] = bracketed_root(g, dg, deg, a, b, ga, gb);
     ga = gb;
   }
   return count;
