@@ -13,10 +13,11 @@ GOALS = int(os.environ.get("AGSIM_BENCH_RRT_GOALS", "20"))
 LIMIT_CHECKS = ("position", "velocity", "acceleration", "torque")
 
 
-def plans(goals, seed=1):
+def plans(goals, seed=1, position=False):
     try:
         out = subprocess.run(["rosrun", "agsim_planning", "timing_population", "--goals", str(goals), "--seed",
-                              str(seed)], check=False, capture_output=True, text=True, timeout=1200)
+                              str(seed)] + (["--position"] if position else []), check=False, capture_output=True,
+                             text=True, timeout=1200)
     except (OSError, subprocess.TimeoutExpired) as e:
         return None, str(e)
     rows = [json.loads(line) for line in out.stdout.splitlines() if line.startswith("{")]
@@ -62,15 +63,21 @@ def main():
     except ImportError as e:
         print(f"planner timing population: skipped ({e})")
         return 0
-    rows, err = plans(GOALS)
+    model = default_model()
+    for position in (False, True):
+        population(model, position)
+    return 0
+
+
+def population(model, position):
+    rows, err = plans(GOALS, position=position)
     if not rows:
         print(f"planner timing population: no plans ({err})")
-        return 0
-    model = default_model()
+        return
     amax = np.asarray(model.config.max_acceleration() if hasattr(model, "config") else [np.inf] * model.n, float)
-    print(f"agsim_planning time parameterisation, {len(rows)} RRTConnect plans to random joint goals, judged by "
-          "agsim_sim's validator from the robot's start (static limit checks):")
-    result = {}
+    goals = "end-effector positions (IK included)" if position else "joint goals"
+    print(f"agsim_planning time parameterisation, {len(rows)} RRTConnect plans to random {goals}, judged by "
+          "agsim_sim's validator (static limit checks):")
     for key, label in (("exact", "now: exact spline extrema"), ("sampled", "before: 16 / 33 samples a segment")):
         ok, ok_plan, worst, dur, fails, over, peak = 0, 0, 0.0, [], {}, 0, 0.0
         for r in rows:
@@ -86,13 +93,11 @@ def main():
             r_peak = dense_peak_ratio(tr, amax, 256)
             over += r_peak > 1.0 + 1e-9
             peak = max(peak, r_peak)
-        result[key] = ok
         print(f"  {label:<34} pass {ok:3d} / {len(rows)} from the robot's start ({ok_plan} / {len(rows)} from the "
               f"plan's first state)   failed {fails or '-'}   largest acceleration / limit {worst:.4f}   "
               f"median duration {np.median(dur):.2f} s")
         print(f"  {'':<34} the plans' own splines (independent 6x6 solve, 257 samples a segment): {over} / {len(rows)} "
               f"exceed an acceleration limit, largest acceleration / limit {peak:.6f}")
-    return 0
 
 
 if __name__ == "__main__":

@@ -1,4 +1,5 @@
-// timing_population: N RRTConnect plans from the thesis start to random collision-free joint goals, each
+// timing_population: N RRTConnect plans from the thesis start to random collision-free joint goals (with
+// --position: to the end-effector positions of random collision-free configurations, IK included), each
 // printed as one JSON line with two timings of the same path: "exact" (timeParameterize: the controller's
 // quintic checked by its exact extrema, agsim_motion/segment_extrema.hpp) and "sampled" (the previous
 // parameterisation, which checked 16 or 33 samples a segment; kept here only, as the baseline). The bench
@@ -129,6 +130,9 @@ int main(int argc, char** argv)
 {
   int goals = 20;
   unsigned seed = 1;
+  bool position = false;
+  for (int i = 1; i < argc; ++i)
+    position = position || std::strcmp(argv[i], "--position") == 0;
   for (int i = 1; i + 1 < argc; ++i)
   {
     if (std::strcmp(argv[i], "--goals") == 0)
@@ -163,7 +167,8 @@ int main(int argc, char** argv)
     ap::PlanOptions o;
     o.seed = seed + static_cast<unsigned>(tries) + 1;
     o.planning_time = 5.0;
-    ap::PlanResult r = planner.planToJointGoal(start, q, o);
+    ap::PlanResult r = position ? planner.planToPosition(start, model->eePosition(q), o)
+                                : planner.planToJointGoal(start, q, o);
     if (!r.success)
       continue;
     ++done;
