@@ -43,10 +43,18 @@ include_directories(SYSTEM ${EIGEN3_INCLUDE_DIRS} ${OMPL_INCLUDE_DIRS} ${orocos_
 
 # ROS-free core: model, collision checking, planning, IK, Cartesian paths, time parameterisation
 add_library(${PROJECT_NAME}_core
+  src/cartesian_path.cpp
   src/collision_checker.cpp
+  src/dense_check.cpp
+  src/ik.cpp
+  src/motion_validator.cpp
   src/planner.cpp
+  src/planner_allocator.cpp
+  src/planning_context.cpp
   src/request_limits.cpp
   src/robot_model.cpp
+  src/state_space.cpp
+  src/state_validity_checker.cpp
   src/time_parameterization.cpp
 )
 # KDL before OMPL: both export weak Eigen::JacobiSVD symbols, and KDL's LMA solver asserts when the

@@ -35,15 +35,7 @@ std::string checkPlanOptions(const PlanOptions& o)
     return "max_velocity_scaling_factor must be in (0, 1] (got " + fmtBound(o.velocity_scaling) + ")";
   if (!(o.acceleration_scaling > 0.0 && o.acceleration_scaling <= 1.0))
     return "max_acceleration_scaling_factor must be in (0, 1] (got " + fmtBound(o.acceleration_scaling) + ")";
-  const auto& names = Planner::plannerNames();
-  if (std::find(names.begin(), names.end(), o.planner) == names.end())
-  {
-    std::string known;
-    for (const auto& n : names)
-      known += (known.empty() ? "" : ", ") + n;
-    return "planner: unknown planner '" + o.planner + "' (known: " + known + ")";
-  }
-  return std::string();
+  return checkPlannerName(o.planner);
 }
 
 std::string checkResolution(double r)

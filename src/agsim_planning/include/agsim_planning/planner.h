@@ -1,20 +1,27 @@
-// ROS-free motion planning for the arm-gantry: OMPL joint-space planners (RRTConnect, RRT, RRTstar,
-// PRM), position-only IK (KDL LMA with random restarts inside limits, collision-free only), Cartesian
-// paths through end-effector position waypoints keeping the start orientation, dense re-check of the
-// result and time parameterisation.
+// ROS-free motion planning for the arm-gantry: the requests (joint goal, end-effector position,
+// Cartesian path, dense check of a trajectory) over the parts, one file a concept as in OMPL:
+//   state_space.h             joint space, seeded sampler, end-effector projection
+//   state_validity_checker.h  limits + collision (the one StateValidityChecker of the space)
+//   motion_validator.h        dense motion check of a segment
+//   dense_check.h             bounded dense re-check of a path or a trajectory
+//   planner_allocator.h       planner name -> allocator
+//   planning_context.h        SimpleSetup rounds: plan, simplify, re-check
+//   ik.h                      position / pose IK (KDL LMA, restarts)
+//   cartesian_path.h          Cartesian paths through position waypoints
+// The result is time-parameterised (time_parameterization.h).
 #ifndef AGSIM_PLANNING_PLANNER_H
 #define AGSIM_PLANNING_PLANNER_H
 
+#include "agsim_planning/cartesian_path.h"
 #include "agsim_planning/collision_checker.h"
+#include "agsim_planning/dense_check.h"
+#include "agsim_planning/ik.h"
+#include "agsim_planning/planner_allocator.h"
+#include "agsim_planning/planning_context.h"
 #include "agsim_planning/robot_model.h"
 #include "agsim_planning/time_parameterization.h"
 
 #include <Eigen/Core>
-
-namespace KDL
-{
-class ChainIkSolverPos_LMA;
-}
 
 #include <memory>
 #include <random>
@@ -23,24 +30,6 @@ class ChainIkSolverPos_LMA;
 
 namespace agsim_planning
 {
-struct PlanOptions
-{
-  std::string planner = "RRTConnect";  // RRTConnect, RRT, RRTstar, PRM
-  double planning_time = 5.0;          // s, the whole request (IK, planning, simplification, checks)
-  bool simplify = true;
-  double velocity_scaling = 1.0;
-  double acceleration_scaling = 1.0;
-  unsigned seed = 0;  // 0: fresh random seed; otherwise sampling and IK restarts are repeatable
-};
-
-struct CartesianOptions
-{
-  double eef_step = 0.01;        // m between interpolated end-effector targets
-  double jump_threshold = 0.0;   // MoveIt semantics: a step longer than this x the mean step fails; 0 off
-  double max_joint_step = 0.5;   // largest change of one joint between consecutive targets (m or rad)
-  // each target is met within the IK tolerance (Planner::ikTolerance, 0.1 mm) and 1e-3 rad
-};
-
 struct PlanResult
 {
   bool success = false;
@@ -57,33 +46,6 @@ struct PlanResult
   std::vector<Eigen::Vector3d> ee_path;  // end-effector positions along the trajectory
 };
 
-/// Outcome of a dense check: a check that could not run (sample bound, time bound) says so and is
-/// never reported as collision-free.
-enum class CheckStatus
-{
-  Valid,
-  Invalid,
-  NotChecked
-};
-
-struct DenseCheck
-{
-  CheckStatus status = CheckStatus::NotChecked;
-  std::string message;     // the reason (invalid: where; not checked: which bound)
-  double resolution = 0.0;  // m, the resolution used
-  double samples = 0.0;     // robot states the check needs (counted in double: no overflow)
-  bool valid() const { return status == CheckStatus::Valid; }
-};
-
-struct IkResult
-{
-  bool success = false;
-  std::string message;
-  Config q;
-  double error = 0.0;  // m
-  int attempts = 0;
-};
-
 class Planner
 {
 public:
@@ -94,49 +56,47 @@ public:
   PlanResult planCartesianPath(const Config& start, const std::vector<Eigen::Vector3d>& waypoints,
                                const CartesianOptions& cartesian, const PlanOptions& options);
 
-  /// Position-only IK: the seed first, then random restarts inside the limits, until a collision-free
-  /// solution within tolerance or the deadline (steady clock, seconds) or max_attempts.
+  /// Position-only IK (IkSolver::solvePosition).
   IkResult solvePositionIk(const Eigen::Vector3d& position, const Config& seed, double timeout, std::mt19937& rng);
 
   /// Dense re-check of a polyline: every segment sampled so that no point of the robot moves more than
   /// denseResolution() between samples. On failure (or when the check cannot run) writes the reason.
   bool checkPathDense(const std::vector<Config>& path, std::string* why = nullptr, double resolution = 0.0);
-  /// The same with its bounds reported: at most limits::kMaxDenseSamples states (counted before any
-  /// check) and until the steady-clock deadline (s, as now()); an empty path is refused.
+  /// The same with its bounds reported (dense_check.h); resolution 0 is denseResolution().
   DenseCheck denseCheck(const std::vector<Config>& path, double resolution, double deadline);
-  /// check_trajectory: joint names + positions per point (any joint order) -> dense check, every bound
-  /// checked first (point count, resolution, joints, limits), at most timeout seconds of wall time.
+  /// check_trajectory (dense_check.h); resolution 0 is denseResolution().
   DenseCheck checkTrajectory(const std::vector<std::string>& joint_names, const std::vector<Config>& points,
                              double resolution, double timeout);
   /// Half the smallest obstacle extent (tank wall thickness, extra obstacles), at most plan resolution / 2.
-  double denseResolution() const;
+  double denseResolution() const { return context_->denseResolution(); }
   /// Cartesian resolution (m) of the motion checks while planning.
-  void setPlanResolution(double r) { plan_resolution_ = r; }
-  double planResolution() const { return plan_resolution_; }
-  void setIkMaxAttempts(int n) { ik_max_attempts_ = n; }
-  void setIkTolerance(double t) { ik_tolerance_ = t; }
-  double ikTolerance() const { return ik_tolerance_; }
+  void setPlanResolution(double r) { context_->setPlanResolution(r); }
+  double planResolution() const { return context_->planResolution(); }
+  void setIkMaxAttempts(int n) { ik_->setMaxAttempts(n); }
+  void setIkTolerance(double t) { ik_->setTolerance(t); }
+  double ikTolerance() const { return ik_->tolerance(); }
 
-  static const std::vector<std::string>& plannerNames();
-  bool motionValid(const Config& a, const Config& b, double resolution);
-  bool stateValid(const Config& q, Contact* c = nullptr);
+  /// The planner names a request can give (planner_allocator.h).
+  static const std::vector<std::string>& plannerNames() { return agsim_planning::plannerNames(); }
+  bool motionValid(const Config& a, const Config& b, double resolution)
+  {
+    return context_->motionValidator().checkMotion(a, b, resolution);
+  }
+  bool stateValid(const Config& q, Contact* c = nullptr) { return context_->validity().isValid(q, c); }
 
   std::shared_ptr<const RobotModel> model() const { return model_; }
   std::shared_ptr<CollisionChecker> checker() const { return checker_; }
+  const PlanningContext& context() const { return *context_; }
+  IkSolver& ik() { return *ik_; }
 
 private:
   std::string validateCommon(const Config& start, const PlanOptions& options);
-  bool planJoint(const Config& start, const Config& goal, const PlanOptions& options, double deadline,
-                 PlanResult& result);
   void finish(PlanResult& result, const PlanOptions& options, double t0);
-  bool ikLma(const KDL::Frame& target, bool position_only, const Config& seed, Config& out, double* err);
 
   std::shared_ptr<const RobotModel> model_;
   std::shared_ptr<CollisionChecker> checker_;
-  double plan_resolution_ = 0.05;
-  int ik_max_attempts_ = 200;
-  double ik_tolerance_ = 1e-4;
-  std::shared_ptr<KDL::ChainIkSolverPos_LMA> ik_position_, ik_pose_;  // not thread-safe: one caller
+  std::shared_ptr<PlanningContext> context_;
+  std::shared_ptr<IkSolver> ik_;  // not thread-safe: one caller
 };
 
 }  // namespace agsim_planning
