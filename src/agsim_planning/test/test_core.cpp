@@ -4,6 +4,8 @@
 #include "agsim_planning/request_limits.h"
 
 #include <gtest/gtest.h>
+#include <ompl/base/ScopedState.h>
+#include <ompl/geometric/PathGeometric.h>
 #include <ompl/util/RandomNumbers.h>
 
 #include <Eigen/Dense>
@@ -563,6 +565,231 @@ TEST_F(Fixture, PartialJointGoalNamesMissingJoints)
   EXPECT_TRUE(model->configFromNames(kJoints, bad, "start_state", q, false, 1e-4).empty());
   EXPECT_EQ(q[0], 0.25);  // a measured value a hair outside is clamped
   EXPECT_TRUE(has(model->configFromNames({ "joint_s" }, {}, "goal", q), "1 joint names but 0 values"));
+}
+
+// ------------------------------------------------------- the parts, one concept a unit (issue 19)
+namespace
+{
+const Eigen::Vector3d kThesisGoal(2.73, -2.11, 1.55);
+
+// independent truth for a polyline: every joint inside its limits and no collision, sampled so that
+// no point of the robot moves more than `step` m (motionBound), with the collision checker alone
+bool polylineFree(RobotModel& m, CollisionChecker& cc, const std::vector<Config>& path, double step)
+{
+  for (std::size_t i = 0; i + 1 < path.size(); ++i)
+  {
+    const int n = std::max(1, static_cast<int>(std::ceil(m.motionBound(path[i], path[i + 1]) / step)));
+    for (int k = 0; k <= n; ++k)
+    {
+      Config q(path[i].size());
+      for (std::size_t j = 0; j < q.size(); ++j)
+        q[j] = path[i][j] + (static_cast<double>(k) / n) * (path[i + 1][j] - path[i][j]);
+      if (!m.checkConfig(q, "q").empty() || cc.inCollision(q))
+        return false;
+    }
+  }
+  return true;
+}
+}  // namespace
+
+// OMPL's tests/geometric/test_geometric.cpp idea: every planner the table lists solves the same simple
+// problem (here the thesis goal from the thesis start) within its time, and the path it returns passes
+// OMPL's own PathGeometric::check and an independent fine check with the collision checker alone
+TEST_F(Fixture, AllocatorMapEveryPlannerPlansThesisGoal)
+{
+  namespace og = ompl::geometric;
+  const auto& names = agsim_planning::plannerNames();
+  ASSERT_GE(names.size(), 4u);
+  EXPECT_EQ(std::vector<std::string>(names.begin(), names.begin() + 4),
+            (std::vector<std::string>{ "RRTConnect", "RRT", "RRTstar", "PRM" }));
+  const auto& si = planner->context().spaceInformation();
+  for (const auto& name : names)
+  {
+    // the allocator makes the OMPL class of that name
+    const auto* type = agsim_planning::findPlanner(name);
+    ASSERT_NE(type, nullptr) << name;
+    EXPECT_EQ(type->allocate(si)->getName(), name);
+    PlanOptions o;
+    o.planner = name;
+    o.seed = 7;
+    o.planning_time = name == "RRTstar" ? 0.5 : 10.0;  // RRTstar optimises until its time is up
+    auto r = planner->planToPosition(kStart, kThesisGoal, o);
+    ASSERT_TRUE(r.success) << name << ": " << r.message;
+    EXPECT_TRUE(has(r.message, "planned with " + name + " ")) << r.message;
+    EXPECT_LT((model->eePosition(r.path.back()) - kThesisGoal).norm(), 1e-3) << name;
+    EXPECT_EQ(r.path.front(), kStart) << name;
+    og::PathGeometric pg(si);
+    for (const auto& q : r.path)
+    {
+      ompl::base::ScopedState<> s(si->getStateSpace());
+      agsim_planning::fromConfig(q, s.get());
+      pg.append(s.get());
+    }
+    EXPECT_TRUE(pg.check()) << name;
+    EXPECT_TRUE(polylineFree(*model, *checker, r.path, 0.01)) << name;
+  }
+}
+
+// an unknown name is refused with the known names, through every request and the set-up itself:
+// never silently planned with PRM (the old if-chain's else) nor with OMPL's default planner
+TEST_F(Fixture, AllocatorMapUnknownNameListsKnownNames)
+{
+  std::string known;
+  for (const auto& n : agsim_planning::plannerNames())
+    known += (known.empty() ? "" : ", ") + n;
+  EXPECT_EQ(known.find("RRTConnect, RRT, RRTstar, PRM"), 0u) << known;
+  for (const std::string bad : { "KPIECE", "rrtconnect", "", "PRM " })
+  {
+    EXPECT_EQ(agsim_planning::checkPlannerName(bad), "planner: unknown planner '" + bad + "' (known: " + known + ")");
+    EXPECT_EQ(agsim_planning::findPlanner(bad), nullptr) << bad;
+    PlanOptions o;
+    o.planner = bad;
+    o.planning_time = 1.0;
+    Config goal = kStart;
+    goal[0] = 1.993;
+    auto r = planner->planToJointGoal(kStart, goal, o);
+    EXPECT_FALSE(r.success);
+    EXPECT_TRUE(r.path.empty());
+    EXPECT_EQ(r.message, agsim_planning::checkPlannerName(bad));
+    r = planner->planToPosition(kStart, kThesisGoal, o);
+    EXPECT_FALSE(r.success);
+    EXPECT_TRUE(has(r.message, known)) << r.message;
+    // the set-up refuses it too when a caller skips the request checks
+    agsim_planning::PlanningContext ctx(model, checker);
+    std::vector<Config> path;
+    std::string why;
+    EXPECT_FALSE(ctx.solve(kStart, goal, o, wallNow() + 1.0, path, why));
+    EXPECT_TRUE(path.empty());
+    EXPECT_EQ(why, agsim_planning::checkPlannerName(bad));
+  }
+  for (const auto& n : agsim_planning::plannerNames())
+    EXPECT_TRUE(agsim_planning::checkPlannerName(n).empty()) << n;
+}
+
+// the state validity checker alone, against the collision checker and the limits (row of the facts
+// sheet: the thesis start free, the wrist in the tank wall)
+TEST_F(Fixture, StateValidityCheckerUnit)
+{
+  const auto& ctx = planner->context();
+  const auto& v = ctx.validity();
+  const auto& si = ctx.spaceInformation();
+  ompl::base::ScopedState<> s(si->getStateSpace());
+  for (const Config& q : { kStart, kInWall })
+  {
+    agsim_planning::fromConfig(q, s.get());
+    const bool truth = !checker->inCollision(q);
+    EXPECT_EQ(v.isValid(q), truth);
+    EXPECT_EQ(v.isValid(s.get()), truth);
+    EXPECT_EQ(si->isValid(s.get()), truth);  // the space's one checker is this one
+    EXPECT_EQ(agsim_planning::toConfig(s.get(), 9), q);
+  }
+  Contact c;
+  EXPECT_FALSE(v.isValid(kInWall, &c));
+  EXPECT_TRUE(c.first == "tank" || c.second == "tank") << c.first << " - " << c.second;
+  // limits with the 1e-9 slack, and an out-of-limit state reports no contact
+  Config q = kStart;
+  q[0] = model->limits()[0].lower - 5e-10;
+  EXPECT_TRUE(v.withinLimits(q));
+  q[0] = model->limits()[0].lower - 1e-6;
+  EXPECT_FALSE(v.withinLimits(q));
+  c = Contact();
+  EXPECT_FALSE(v.isValid(q, &c));
+  EXPECT_TRUE(c.first.empty());
+  EXPECT_FALSE(checker->inCollision(q));  // invalid by the limit alone
+  // an obstacle set on the checker is seen at once (no copy of the world)
+  WorldObstacle ball;
+  ball.name = "ball";
+  ball.type = ShapeType::Sphere;
+  ball.dims = Eigen::Vector3d(0.05, 0, 0);
+  ball.position = model->eePosition(kStart);
+  checker->setObstacles({ ball });
+  EXPECT_FALSE(v.isValid(kStart, &c));
+  EXPECT_TRUE(c.first == "ball" || c.second == "ball") << c.first << " - " << c.second;
+  checker->clearObstacles();
+  EXPECT_TRUE(v.isValid(kStart));
+  // the state space: bounds are the limits, the projection is the end effector (facts sheet)
+  const auto& b = ctx.space()->getBounds();
+  for (std::size_t i = 0; i < 9; ++i)
+  {
+    EXPECT_EQ(b.low[i], model->limits()[i].lower);
+    EXPECT_EQ(b.high[i], model->limits()[i].upper);
+  }
+  si->setup();
+  agsim_planning::fromConfig(kStart, s.get());
+  Eigen::VectorXd p(3);
+  ctx.space()->getDefaultProjection()->project(s.get(), p);
+  expectNear(Eigen::Vector3d(p), 0.9868, -2.1101, 1.5580, 1e-3);
+  // the seeded sampler: same seed, same samples; inside the bounds
+  agsim_planning::SeededSampler s1(ctx.space().get(), 5), s2(ctx.space().get(), 5);
+  ompl::base::ScopedState<> a(si->getStateSpace()), a2(si->getStateSpace());
+  for (int k = 0; k < 100; ++k)
+  {
+    s1.sampleUniform(a.get());
+    s2.sampleUniform(a2.get());
+    EXPECT_EQ(agsim_planning::toConfig(a.get(), 9), agsim_planning::toConfig(a2.get(), 9));
+    EXPECT_TRUE(ctx.space()->satisfiesBounds(a.get()));
+  }
+}
+
+// the motion validator alone: a thin plate across the wrist's straight gantry move, both ends valid;
+// the segment is invalid at the dense resolution (half the plate), found by an independent fine scan,
+// and a single-sample check (resolution >= the motion bound) passes through it
+TEST_F(Fixture, MotionValidatorThinObstacle)
+{
+  const auto& ctx = planner->context();
+  const auto& mv = ctx.motionValidator();
+  Config goal = kStart;
+  goal[0] = 1.993;
+  WorldObstacle plate;
+  plate.name = "plate";
+  plate.dims = Eigen::Vector3d(0.004, 0.05, 0.05);
+  plate.position = model->eePosition(kStart) + 0.4 * (model->eePosition(goal) - model->eePosition(kStart));
+  checker->setObstacles({ plate });
+  ASSERT_TRUE(planner->stateValid(kStart));
+  ASSERT_TRUE(planner->stateValid(goal));
+  const double dense = planner->denseResolution();
+  EXPECT_NEAR(dense, 0.002, 1e-12);  // half the plate's thickness
+  const double bound = model->motionBound(kStart, goal);
+  EXPECT_NEAR(bound, 1.993 - 0.25, 1e-9);  // the gantry axis: lever arm 1
+  // independent truth: the checker alone, every 0.2 mm of gantry travel
+  double first_hit = -1.0;
+  const int fine = static_cast<int>(std::ceil(bound / 2e-4));
+  for (int k = 0; k <= fine && first_hit < 0.0; ++k)
+  {
+    Config q = kStart;
+    q[0] = kStart[0] + (static_cast<double>(k) / fine) * (goal[0] - kStart[0]);
+    if (checker->inCollision(q))
+      first_hit = static_cast<double>(k) / fine;
+  }
+  ASSERT_GT(first_hit, 0.0);
+  EXPECT_FALSE(mv.checkMotion(kStart, goal, dense));
+  EXPECT_FALSE(planner->motionValid(kStart, goal, dense));
+  EXPECT_TRUE(mv.checkMotion(kStart, goal, bound));  // one sample (the end): the plate is missed
+  // the OMPL entry points: the space's validator is this one, at the plan resolution (0.05 m > the
+  // plate: OMPL's check may miss it; the dense re-check after planning is what catches it)
+  const auto& si = ctx.spaceInformation();
+  ompl::base::ScopedState<> s1(si->getStateSpace()), s2(si->getStateSpace()), last(si->getStateSpace());
+  agsim_planning::fromConfig(kStart, s1.get());
+  agsim_planning::fromConfig(goal, s2.get());
+  EXPECT_EQ(si->getMotionValidator().get(), &mv);
+  EXPECT_EQ(mv.resolution(), planner->planResolution());
+  planner->setPlanResolution(dense);
+  std::pair<ompl::base::State*, double> lv(last.get(), -1.0);
+  EXPECT_FALSE(si->checkMotion(s1.get(), s2.get()));
+  EXPECT_FALSE(si->checkMotion(s1.get(), s2.get(), lv));
+  // the last valid state is the sample before the first hit: within one step (<= dense / bound) of it,
+  // give or take the scan's own step
+  EXPECT_LE(lv.second, first_hit);
+  EXPECT_GE(lv.second, first_hit - dense / bound - 1.0 / fine);
+  EXPECT_TRUE(planner->stateValid(agsim_planning::toConfig(last.get(), 9)));
+  planner->setPlanResolution(0.05);
+  // a path through it fails the dense re-check, naming the plate; without the plate it passes
+  auto d = planner->denseCheck({ kStart, goal }, 0.0, wallNow() + 30.0);
+  EXPECT_EQ(d.status, agsim_planning::CheckStatus::Invalid);
+  EXPECT_TRUE(has(d.message, "plate")) << d.message;
+  checker->clearObstacles();
+  EXPECT_TRUE(mv.checkMotion(kStart, goal, planner->denseResolution()));
+  EXPECT_TRUE(planner->denseCheck({ kStart, goal }, 0.0, wallNow() + 30.0).valid());
 }
 
 int main(int argc, char** argv)
