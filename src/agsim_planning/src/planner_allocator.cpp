@@ -10,11 +10,9 @@
 #include <ompl/geometric/planners/prm/LazyPRM.h>
 #include <ompl/geometric/planners/prm/PRM.h>
 #include <ompl/geometric/planners/rrt/BiTRRT.h>
-#include <ompl/geometric/planners/rrt/LazyRRT.h>
 #include <ompl/geometric/planners/rrt/RRT.h>
 #include <ompl/geometric/planners/rrt/RRTConnect.h>
 #include <ompl/geometric/planners/rrt/RRTstar.h>
-#include <ompl/geometric/planners/rrt/TRRT.h>
 #include <ompl/geometric/planners/sbl/SBL.h>
 #include <ompl/geometric/planners/stride/STRIDE.h>
 
@@ -39,14 +37,16 @@ PlannerType entry(const std::string& name, bool first_solution = false)
 const std::vector<PlannerType>& plannerTypes()
 {
   // the first four are the thesis' (and the node's since its first landing); RRTstar optimises until
-  // the time limit, PRM and LazyPRM stop at their first solution
+  // the time limit, PRM and LazyPRM stop at their first solution. Left out: LazyRRT (its solve overran
+  // a 5 s planning time by 11 s around the box of test_core), TRRT (a cost-map planner: 0 of 5 around
+  // that box in 5 s without a state cost), the asymptotically optimal roadmaps and trees besides
+  // RRTstar (they use the whole planning time) and the batch planners (FMT, BFMT: a sample count).
   static const std::vector<PlannerType> types = {
-    entry<og::RRTConnect>("RRTConnect"), entry<og::RRT>("RRT"),       entry<og::RRTstar>("RRTstar"),
-    entry<og::PRM>("PRM", true),         entry<og::BiTRRT>("BiTRRT"), entry<og::LazyRRT>("LazyRRT"),
-    entry<og::TRRT>("TRRT"),             entry<og::KPIECE1>("KPIECE1"), entry<og::BKPIECE1>("BKPIECE1"),
-    entry<og::LBKPIECE1>("LBKPIECE1"),   entry<og::EST>("EST"),       entry<og::BiEST>("BiEST"),
-    entry<og::ProjEST>("ProjEST"),       entry<og::SBL>("SBL"),       entry<og::STRIDE>("STRIDE"),
-    entry<og::PDST>("PDST"),             entry<og::LazyPRM>("LazyPRM", true),
+    entry<og::RRTConnect>("RRTConnect"), entry<og::RRT>("RRT"),         entry<og::RRTstar>("RRTstar"),
+    entry<og::PRM>("PRM", true),         entry<og::BiTRRT>("BiTRRT"),   entry<og::KPIECE1>("KPIECE1"),
+    entry<og::BKPIECE1>("BKPIECE1"),     entry<og::LBKPIECE1>("LBKPIECE1"), entry<og::EST>("EST"),
+    entry<og::BiEST>("BiEST"),           entry<og::ProjEST>("ProjEST"), entry<og::SBL>("SBL"),
+    entry<og::STRIDE>("STRIDE"),         entry<og::PDST>("PDST"),       entry<og::LazyPRM>("LazyPRM", true),
   };
   return types;
 }

@@ -1,7 +1,8 @@
 // The planners a request can name (OMPL picks planners through allocators, as MoveIt's
 // planner_configs do): one table name -> allocator, in the order the names are listed. There is no
-// default: Debian's OMPL 1.5 default planner aborts with an Eigen assert in its projection, so a
-// request always names its planner and an unknown name is refused with the list of the known ones.
+// fallback: a request names its planner (the node's default is RRTConnect; OMPL's own default,
+// LBKPIECE1 on the random projection, is unusable next to KDL: state_space.h) and an unknown name is
+// refused with the list of the known ones.
 #ifndef AGSIM_PLANNING_PLANNER_ALLOCATOR_H
 #define AGSIM_PLANNING_PLANNER_ALLOCATOR_H
 

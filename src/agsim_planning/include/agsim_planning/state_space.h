@@ -1,8 +1,11 @@
 // The planning state space (OMPL's base::StateSpace concept): the arm-gantry's joints as a
 // RealVectorStateSpace bounded by the model's limits, a state sampler with its own generator (a
 // request's seed makes sampling repeatable; OMPL's global seed can be set only once per process), and
-// the end-effector position as the default projection (the KPIECE, SBL and ProjEST family grid it;
-// Debian's OMPL 1.5 aborts with an Eigen assert in the random linear projection it would register).
+// the end-effector position as the default projection (as MoveIt's link() projection_evaluator; the
+// KPIECE, SBL, ProjEST, STRIDE and PDST planners grid it) in place of RealVectorStateSpace's random
+// linear projection, which depends on OMPL's Eigen code: in a process that loads KDL first (ours, see
+// CMakeLists.txt) OMPL's default planner LBKPIECE1 on that projection found no path for a free 9-D
+// straight line in 1 s, and solved it in 4 ms without KDL.
 #ifndef AGSIM_PLANNING_STATE_SPACE_H
 #define AGSIM_PLANNING_STATE_SPACE_H
 
