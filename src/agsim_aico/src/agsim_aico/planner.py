@@ -50,19 +50,9 @@ class ReachPlan:
 
 
 def ik(robot, goal, q_seed, iterations=100, damping=1e-2, tol=1e-5):
-    """Position IK by damped least squares, each step projected onto the joint limits; (q, error)."""
-    q = np.clip(np.asarray(q_seed, float), robot.lower, robot.upper)
-    goal = np.asarray(goal, float)
-    err = np.inf
-    for _ in range(iterations):
-        e = goal - np.asarray(robot.fk(q))
-        err = float(np.linalg.norm(e))
-        if err < tol:
-            break
-        J = np.asarray(robot.jacobian(q))
-        dq = J.T @ np.linalg.solve(J @ J.T + damping ** 2 * np.eye(3), e)
-        q = np.clip(q + dq, robot.lower, robot.upper)
-    return q, float(np.linalg.norm(goal - np.asarray(robot.fk(q))))
+    """Position IK of the robot model (agsim_description.RobotModel.ik: damped least squares within the
+    joint limits); (q, error)."""
+    return robot.ik(goal, q_seed, iterations=iterations, damping=damping, tol=tol)
 
 
 def ik_seeds(robot, goal, q0, count, seed=IK_SEED):

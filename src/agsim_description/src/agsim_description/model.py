@@ -35,7 +35,7 @@ def frame_to_matrix(f):
 
 
 class RobotModel:
-    """KDL chain from ``base`` to ``tip`` with FK, the position Jacobian and gravity torques."""
+    """KDL chain from ``base`` to ``tip`` with FK, the position Jacobian, position IK and gravity torques."""
 
     def __init__(self, urdf, base="world", tip="xystagelink_t", gravity=(0.0, 0.0, -9.81)):
         self.urdf = urdf
@@ -103,6 +103,25 @@ class RobotModel:
 
     def clamp(self, q):
         return np.clip(q, self.lower, self.upper)
+
+    def ik(self, target, q_init, iterations=200, damping=1e-2, tol=1e-6, weights=None):
+        """Position IK by damped least squares, each step projected onto the joint limits: (q, error).
+
+        dq = W J^T (J W^2 J^T + damping^2 I)^-1 (target - fk(q)) with J the 3 x n position Jacobian
+        (Nakamura and Hanafusa 1986; Wampler 1986), q <- clamp(q + dq), until |target - fk(q)| < ``tol``
+        (m) or ``iterations`` steps. ``weights`` (n,) scale each joint's share of the motion (0 freezes
+        a joint; W = diag(weights)). ``error`` is |target - fk(q)| of the returned q (m)."""
+        q = self.clamp(np.asarray(q_init, dtype=float))
+        target = np.asarray(target, dtype=float)
+        W = np.ones(self.n) if weights is None else np.asarray(weights, dtype=float)
+        lam2 = float(damping) ** 2 * np.eye(3)
+        for _ in range(iterations):
+            e = target - self.fk(q)
+            if np.linalg.norm(e) < tol:
+                break
+            J = self.jacobian(q) * W
+            q = self.clamp(q + W * (J.T @ np.linalg.solve(J @ J.T + lam2, e)))
+        return q, float(np.linalg.norm(target - self.fk(q)))
 
 
 def load_model(urdf=None, config_directory=None):

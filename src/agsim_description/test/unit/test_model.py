@@ -152,3 +152,34 @@ def test_bad_joint_vector_is_refused(model):
         model.fk([0.0] * 8)
     with pytest.raises(ValueError, match="finite"):
         model.fk([np.nan] + [0.0] * 8)
+
+
+@pytest.mark.parametrize("q, expected", FK_TABLE[1:])  # (row 1's q = 0 is outside the x gantry's travel)
+def test_ik_reaches_fk_check_values(model, q, expected):
+    """IK to each facts-sheet end-effector position, from a seed 0.3 off the tabulated q: FK of the answer
+    is within 1 mm of the table (its 4-digit rounding) and every joint is within its limits."""
+    seed = model.clamp(np.asarray(q, float) + 0.3 * np.sin(np.arange(9.0) + 1.0))
+    qi, err = model.ik(expected, seed)
+    assert np.linalg.norm(model.fk(qi) - np.array(expected)) < 1e-3
+    assert err == pytest.approx(np.linalg.norm(model.fk(qi) - np.array(expected)))
+    assert model.within_limits(qi)
+
+
+def test_ik_gantry_only_recovers_the_tabulated_x():
+    """Facts sheet: the thesis goal is reached from the start by moving the x gantry alone to ~1.993 m;
+    with every other joint frozen (weight 0) IK finds that x and leaves the rest exactly as they were."""
+    model = load_model()
+    qi, err = model.ik((2.7298, -2.1102, 1.5580), START, weights=[1] + [0] * 8)
+    assert abs(qi[0] - 1.993) < 1e-3 and err < 2e-4
+    assert np.array_equal(qi[1:], np.array(START[1:], float))
+
+
+def test_ik_beyond_a_limit_stops_on_it_and_reports_the_distance():
+    """A target 0.5 m beyond the x gantry's travel (upper 3.0 m, end effector then at x 3.7368): the
+    gantry-only IK ends on the limit, never past it, and its error is the remaining distance."""
+    model = load_model()
+    target = np.array([3.7368 + 0.5, -2.1102, 1.5580])
+    qi, err = model.ik(target, START, weights=[1] + [0] * 8)
+    assert qi[0] == model.upper[0]
+    assert err == pytest.approx(0.5, abs=2e-3)
+    assert err == pytest.approx(np.linalg.norm(target - model.fk(qi)))

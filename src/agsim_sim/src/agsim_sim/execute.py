@@ -176,19 +176,8 @@ def min_jerk(q0, q1, duration, count=51):
     return t, pos, vel, acc
 
 
-def position_ik(model, q_init, target, iterations=200, damping=1e-3, tol=1e-6, weights=None):
-    """Damped least-squares IK for the end-effector position (KDL FK/Jacobian), within joint limits.
-
-    ``weights`` (n,) scale each joint's share of the motion (0 freezes a joint). Returns q.
-    """
-    q = np.asarray(q_init, dtype=float).copy()
-    target = np.asarray(target, dtype=float)
-    W = np.ones(model.n) if weights is None else np.asarray(weights, dtype=float)
-    for _ in range(iterations):
-        e = target - model.fk(q)
-        if np.linalg.norm(e) < tol:
-            break
-        J = model.jacobian(q) * W
-        dq = J.T @ np.linalg.solve(J @ J.T + damping * np.eye(3), e)
-        q = model.clamp(q + W * dq)
-    return q
+def position_ik(model, q_init, target, iterations=200, damping=10 ** -1.5, tol=1e-6, weights=None):
+    """The robot model's position IK (agsim_description.RobotModel.ik: damped least squares, KDL FK and
+    Jacobian, within joint limits). ``weights`` (n,) scale each joint's share of the motion (0 freezes a
+    joint). Returns q."""
+    return model.ik(target, q_init, iterations=iterations, damping=damping, tol=tol, weights=weights)[0]
