@@ -30,7 +30,7 @@ class Ms(float):
 
 def _median_time(fn, runs):
     """(Ms: median CPU ms with the median wall ms, last result)."""
-    from agsim_aico.bench import measure
+    from common import measure
     w, c, out = measure(fn, runs)
     return Ms(1e3 * c, 1e3 * w), out
 

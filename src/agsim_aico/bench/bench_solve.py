@@ -8,7 +8,6 @@ printed beside wall time because the machine is shared.
 """
 import argparse
 import os
-import statistics
 import time
 
 import numpy as np
@@ -16,16 +15,7 @@ import numpy as np
 from agsim_aico.experiments import definitions as d
 from agsim_aico.naive import naive_solve
 from agsim_aico.solver import AICO
-
-
-def measure(fn, runs):
-    walls, cpus, out = [], [], None
-    for _ in range(runs):
-        w, c = time.perf_counter(), time.process_time()
-        out = fn()
-        walls.append(time.perf_counter() - w)
-        cpus.append(time.process_time() - c)
-    return statistics.median(walls), statistics.median(cpus), out
+from common import measure
 
 
 def main(argv=None):
@@ -65,12 +55,12 @@ def main(argv=None):
     print(f"unicycle experiment 7 (T = {uprob.T}, h = {uprob.model.h} s), median of {a.runs}:")
     print(f"  agsim_aico AICO : {1e3 * w:8.1f} ms wall, {1e3 * c:8.1f} ms CPU, {ures.sweeps} sweeps, "
           f"final error {uerr:.3f} m, {ures.status}")
-    from agsim_aico import bench_compiled  # the compiled core beside the numpy path (issue 12)
+    import bench_compiled  # the compiled core beside the numpy path (issue 12)
     bench_compiled.main(robot, runs=a.runs)
     if a.goals > 0:
         population(robot, a.goals, execute=not a.no_execute)
-    # ---- disturbances (agsim_aico.bench_disturbance; wt/dist) ----
-    from agsim_aico import bench_disturbance
+    # ---- disturbances (bench_disturbance.py) ----
+    import bench_disturbance
     bench_disturbance.main([])
     # ---- end disturbances ----
     return 0
