@@ -13,7 +13,7 @@ catkin_package()
 find_package(Eigen3 REQUIRED)
 find_package(orocos_kdl REQUIRED)
 find_package(pybind11 REQUIRED)
-add_library(${PROJECT_NAME}_core MODULE src/core/module.cpp src/core/sweeper.cpp)
+add_library(${PROJECT_NAME}_core MODULE src/core/loop_rule.cpp src/core/module.cpp src/core/sweeper.cpp)
 target_link_libraries(${PROJECT_NAME}_core PRIVATE pybind11::module)
 pybind11_extension(${PROJECT_NAME}_core)
 include_directories(include ${catkin_INCLUDE_DIRS})
@@ -30,7 +30,8 @@ catkin_install_python(PROGRAMS scripts/aico_node scripts/experiments scripts/ben
   test/test_aico_execute
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
-install(DIRECTORY launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+# benchmarks (make bench -> rosrun agsim_aico bench): bench/bench_*.py, outside the library
+install(DIRECTORY bench launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)

@@ -1,8 +1,9 @@
 // Compiled AICO sweeps (agsim_aico._core): the per-time-step kernels of agsim_aico/solver.py.
 //
 // The solver's arrays stay numpy arrays owned by the Python solver object; the Sweeper works on
-// them in place (row-major (T+1, n, n) and (T+1, n) buffers). Sweeper::solve_loop is solver.AICO.solve's
-// sweep loop (stopping rules, damping, best-sweep snapshot, time budget) in one call.
+// them in place (row-major (T+1, n, n) and (T+1, n) buffers). Sweeper::solve_loop is the whole sweep loop
+// in one call; LoopRule (loop_rule.cpp) is the loop's rules (damping, best sweep, stopping, their wording),
+// which the numpy oracle's loop calls too.
 #pragma once
 
 #include <Eigen/Dense>
@@ -75,25 +76,73 @@ struct Term {
   std::vector<int> points;  // TANK: segment indices
 };
 
-/// Options of the outer loop (solver.AICO.solve's stopping rules, damping, time budget).
+/// Options of the outer loop: agsim_aico.solver.Options, always passed from Python (the one home of their
+/// defaults; nothing here has one).
 struct LoopOptions {
-  double alpha = 1.0, alpha_min = 1.0 / 128, alpha_recovery = 1.0, cost_tol = 1e-5, x_tol = 1e-4;
-  int max_sweeps = 50, min_sweeps = 2, flat_sweeps = 3;
-  bool adaptive = true, warm = false, linear = false, identity_A = false;
-  double t0 = 0.0;                  // perf_counter() at the start of the solve
-  double time_budget = -1.0;        // s; < 0: none
+  double alpha, alpha_min, alpha_recovery, cost_tol, x_tol;
+  int max_sweeps, min_sweeps, flat_sweeps;
+  bool adaptive;
+  double time_budget;  // s; < 0: none
 };
 
-/// What the outer loop returns: the history, the stop and the best sweep (its arrays are in the best buffers).
+/// The stop codes of a solve.
+enum Stop {
+  RUNNING = -1,
+  CONVERGED = 0,      // relative cost change < cost_tol and trajectory change < x_tol
+  FLAT = 1,           // relative cost change < cost_tol for flat_sweeps sweeps in a row
+  SWEEP_BUDGET = 2,   // max_sweeps
+  TIME_BETWEEN = 3,   // the time budget, checked after a sweep
+  TIME_DURING = 4,    // the time budget ran out inside a sweep
+  NUMERICAL = 5,      // a numerical failure inside a sweep (message)
+  NON_FINITE = 6      // a sweep's belief is not finite
+};
+
+/// The loop's rules, in one place for every backend (the numpy oracle calls it once per sweep through the
+/// binding, the compiled loop inside C++): after each sweep the relative cost change, adaptive damping
+/// (alpha halved down to alpha_min on a cost above the best, grown by alpha_recovery after a new best),
+/// the best sweep, and the stopping rules of solver.py's docstring; then the status and the reason's wording.
+class LoopRule {
+ public:
+  explicit LoopRule(const LoopOptions& o) : o_(o), alpha_(o.alpha) {}
+  /// The warm start's cost c0 (sweep 0): the first best and the first history entry.
+  void initial(double c0);
+  /// After sweep ``sweeps`` of cost c (of the clamped belief) and largest trajectory change dx, at ``elapsed``
+  /// s: true when it is the best so far (the caller snapshots it); then alpha() is the next sweep's damping
+  /// and stop() says whether to stop (RUNNING: go on).
+  bool after_sweep(int sweeps, double c, double dx, double elapsed);
+  /// A sweep that did not finish (TIME_DURING, NUMERICAL with its message) or whose belief is not finite.
+  void fail(int sweeps_done, Stop why, const std::string& message = "");
+  int stop() const { return stop_; }
+  bool converged() const { return stop_ == CONVERGED || stop_ == FLAT; }
+  double alpha() const { return alpha_; }
+  bool has_best() const { return has_best_; }
+  double best_cost() const { return best_cost_; }
+  int best_sweep() const { return best_sweep_; }
+  double rel() const { return rel_; }
+  double dx() const { return dx_; }
+  int flat() const { return flat_; }
+  /// "converged" or "not_converged".
+  std::string status() const { return converged() ? "converged" : "not_converged"; }
+  /// The stop in words (with "; returned the best sweep (k, cost c), not the last" when it was not the last).
+  std::string reason() const;
+
+ private:
+  LoopOptions o_;
+  double alpha_, best_cost_ = 0.0, last_ = 0.0, rel_ = 0.0, dx_ = 0.0;
+  bool has_best_ = false, has_last_ = false;
+  int best_sweep_ = 0, flat_ = 0, sweeps_ = 0, stop_ = RUNNING;
+  std::string message_;
+};
+
+/// What the compiled loop returns: the history, the rule (stop, reason, best) and its counters (the best
+/// sweep's arrays are in the best buffers).
 struct LoopOut {
   std::vector<double> hist, times, alphas, best_parts;
-  int sweeps = 0, repeats = 0, best_sweep = 0, flat = 0;
+  int sweeps = 0, repeats = 0;
+  std::string status, reason;
   bool has_best = false;
-  double best_cost = 0.0, rel = 0.0, dx = 0.0, alpha = 1.0;
-  // 0 converged (cost and x), 1 converged (flat cost), 2 sweep budget, 3 time budget between sweeps,
-  // 4 time budget inside a sweep, 5 numerical failure inside a sweep (message), 6 non-finite belief
-  int stop = 2;
-  std::string message;
+  double best_cost = 0.0, alpha = 0.0;
+  int best_sweep = 0, stop = RUNNING;
 };
 
 /// The solver's kernels on the numpy arrays; ``create`` picks fixed-size Eigen types for n = 9 (the arm)
@@ -149,7 +198,7 @@ class Sweeper {
                          double* xhat) = 0;
   /// solver.AICO.solve's whole sweep loop (after its set-up): warm-start messages, sweeps, cost, stopping
   /// rules, adaptive damping, best-sweep snapshot, time budget.
-  virtual LoopOut solve_loop(const LoopOptions& o) = 0;
+  virtual LoopOut solve_loop(const LoopOptions& o, bool warm, bool linear, bool identity_A, double t0) = 0;
 
   // -- kernels (solver.py's _linearize, _tasks, _bwd, _forward_sweep, _backward_sweep)
   virtual void linearize(int t) = 0;
@@ -170,8 +219,8 @@ class Sweeper {
   int n_, m_, T_;
   bool unicycle_ = false, bounded_ = false, state_bounds_ = false;
   double h_ = 1, mu_ = 0, gamma_ = 0, kappa_ = 0, hyst_ = 0;
-  double theta_ = 0.1, s0_ = 1e10;
-  int max_repeats_ = 3;
+  double theta_ = 0.0, s0_ = 0.0;  // set_options (agsim_aico.solver.Options)
+  int max_repeats_ = 0;
   RowMat cA_, cB_, cQ_, cH_, cHinv_;
   Eigen::VectorXd ca_, culo_, cuhi_, cxlo_, cxhi_;
   std::vector<Term> terms_;

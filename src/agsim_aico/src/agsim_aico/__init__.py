@@ -10,6 +10,7 @@
 Notation follows the thesis (Ch. III): forward messages (s, S), backward (v, V), task (r, R),
 belief (b, B); models give A_t, a_t, B_t, Q_t, H_t (3.1.13-3.1.15).
 """
+from agsim_aico import compiled, numpy_loop  # noqa: F401  (the backends register with agsim_aico.loop, in this order)
 from agsim_aico.arm_model import ArmKinematicModel
 from agsim_aico.control import FeedbackLaw, feedback_law, rollout
 from agsim_aico.exact import exact_optimum

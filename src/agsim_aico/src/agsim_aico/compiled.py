@@ -8,38 +8,31 @@ and Jacobian), ``TankCollision`` or ``CircleCollision`` (pairwise tasks such as 
 through the model's bounded control prior on both paths). Anything else (a ``GenericModel``, a
 user's Python task, callable disturbances, n > 12) runs on the numpy path unchanged.
 
-``CompiledAICO`` is the numpy ``AICO`` with its per-time-step kernels (``_linearize``, ``_tasks``,
-``_bwd``, the forward and backward sweeps with the repeat rule) replaced by C++ that works in place on
-the solver's own arrays, and with the whole sweep loop of ``solve`` (warm-start messages, sweeps, the
-cost of each sweep, the stopping rules, adaptive damping, the best-sweep snapshot into buffers bound
-once per solve, the time budget) in one ``_core.Sweeper.solve_loop`` call that mirrors solver.AICO.solve
-line by line; the set-up, the reasons' wording and the result are Python. A problem with a cost term
-that only numpy evaluates (a pairwise task) keeps the numpy outer loop around the compiled sweeps. The
-numpy path and ``naive.py`` are the test oracles.
+``CompiledBackend`` is a backend of agsim_aico.loop's contract (registered there, first, so that the
+front's backend "auto" takes it): its per-time-step kernels (linearisation, tasks, backward messages, the
+forward and backward sweeps with the repeat rule) are C++ that works in place on the ``loop.Data`` arrays,
+and the whole sweep loop (warm-start messages, sweeps, the cost of each sweep, the best-sweep snapshot into
+buffers bound once per solve, the time budget) is one ``_core.Sweeper.solve_loop`` call under the same
+``_core.LoopRule`` that the numpy oracle's loop calls. A problem with a cost term that only numpy evaluates
+(a pairwise task) runs ``loop.run_loop`` around the compiled sweeps. The numpy backend
+(agsim_aico.numpy_loop) and ``naive.py`` are the test oracles.
 """
 
 import numpy as np
 
-from agsim_aico import solver as _solver
 from agsim_aico.arm_model import ArmKinematicModel
 from agsim_aico.model import LinearModel
 from agsim_aico.task import JointLimits, LinearTask
 from agsim_aico.unicycle_model import UnicycleModel
 from agsim_aico.unicycle_tasks import CircleCollision
 
-try:
-    from agsim_aico import _core
-except ImportError as e:  # not built (a source checkout without catkin_make): numpy only
-    _core, IMPORT_ERROR = None, str(e)
-else:
-    IMPORT_ERROR = None
+from agsim_aico import _core, loop
 
-_BEST = ("b", "Sinv", "sinv", "Vinv", "vinv", "R", "r", "xhat")  # the best-sweep snapshot (solver._snapshot)
-_ARRAYS = ("Sinv", "sinv", "Vinv", "vinv", "R", "r", "A", "a", "B", "Winv", "E", "ET", "AtE", "b", "xhat")
+IMPORT_ERROR = None
 
 
 def available():
-    """True when the extension module is built and importable."""
+    """True when the extension module is built and importable (the loop rule needs it: always, once imported)."""
     return _core is not None
 
 
@@ -118,8 +111,6 @@ def _term(core, term):
 
 def build_core(problem, opt):
     """A configured ``_core.Sweeper`` for the problem, or (None, why) when some part has no compiled form."""
-    if _core is None:
-        return None, f"extension not built ({IMPORT_ERROR})"
     from agsim_aico.problem import Problem
     m = problem.model
     if type(problem).task_messages is not Problem.task_messages or type(problem).cost is not Problem.cost:
@@ -180,127 +171,80 @@ class _CompiledCost:
         return float(sum(parts.values())), parts
 
 
-class CompiledAICO(_solver.AICO):
-    """``AICO`` whose sweeps run in agsim_aico._core (same arithmetic, same outer loop)."""
+class CompiledBackend:
+    """AICO's kernels and sweep loop in agsim_aico._core (the same arithmetic as numpy_loop.NumpyBackend);
+    ``start(d)``, ``run(d, warm)``, ``cost``, ``covariances`` (agsim_aico.loop's contract)."""
 
-    def __init__(self, problem, options, core):
-        super().__init__(_CompiledCost(problem, core), options)
-        self.core = core
-        self._bound = None
-        self._cost_names = None
+    name = "compiled"
+
+    def __init__(self, problem, opt, core):
+        self.problem, self.opt, self.core = problem, opt, core
+        self._cost = _CompiledCost(problem, core)
 
     @classmethod
-    def make(cls, solver):
-        """The compiled twin of a numpy ``AICO`` (same problem and options), or None."""
-        core, _ = build_core(solver.problem, solver.opt)
-        return None if core is None else cls(solver.problem, solver.opt, core)
+    def make(cls, problem, opt):
+        """The compiled backend of a problem, or (None, why) when some part has no compiled form."""
+        if opt.backend == "numpy":
+            return None, "backend='numpy'"
+        core, why = build_core(problem, opt)
+        return (None, why) if core is None else (cls(problem, opt, core), "")
 
-    # -- binding the numpy arrays that solve() allocated ----------------------------------------
-    def _bind(self):
-        if self._bound is not self.Sinv:
-            arrs = [getattr(self, k) for k in _ARRAYS]
-            if not all(a.flags.c_contiguous and a.dtype == np.float64 for a in arrs):
-                raise TypeError("solver arrays must be C-contiguous float64")
-            self.core.bind(*arrs, self.n, self.problem.model.m)
-            self._bound = self.Sinv
+    # -- the contract -----------------------------------------------------------------------------
+    def start(self, d):
+        """Bind d's arrays (the core works on them in place) and linearise every step at the start."""
+        arrs = [getattr(d, k) for k in loop.ARRAYS]
+        if not all(a.flags.c_contiguous and a.dtype == np.float64 for a in arrs):
+            raise TypeError("solver arrays must be C-contiguous float64")
+        self.d = d
+        self.core.bind(*arrs, d.n, self.problem.model.m)
+        self.core.linearize(list(range(d.T + 1)))
+        d.linearised()
 
-    def _deadline(self):
-        return np.inf if self.deadline is None else self.deadline
-
-    def _run(self, fn, *args):
-        try:  # (_core.NotPositiveDefinite is a numpy LinAlgError: the solver's handler reports it)
-            return fn(*args)
-        except _core.TimeUp:
-            raise _solver._TimeUp() from None
-
-    def _covariances(self, Bprec):
-        return _core.spd_inverses(np.ascontiguousarray(Bprec))
-
-    def _result(self, *args):
-        res = super()._result(*args)
-        res.solver_backend = "compiled"
-        return res
-
-    # -- the whole solve in one C++ call -----------------------------------------------------------
-    def solve(self, init=None):
-        """solver.AICO.solve with its sweep loop (stopping rules, damping, best-sweep snapshot, time budget)
-        in one ``_core.Sweeper.solve_loop`` call; problems with a cost term evaluated in numpy (pairwise
-        terms) keep the numpy outer loop around the compiled sweeps."""
+    def run(self, d, warm):
+        """The whole loop in one ``_core.Sweeper.solve_loop`` call; problems with a cost term evaluated in numpy
+        (pairwise terms) run the contract's Python loop (loop.run_loop) around the compiled sweeps."""
         if self.core.python_terms:
-            return super().solve(init)
-        opt = self.opt
-        warm = self._start(init)
-        best = {k: np.empty_like(getattr(self, k)) for k in _BEST}
-        self.core.bind_best(*(best[k] for k in _BEST))
-        out = self.core.solve_loop(
-            float(opt.alpha), float(opt.alpha_min), float(opt.alpha_recovery), float(opt.cost_tol), float(opt.x_tol),
-            int(opt.max_sweeps), int(opt.min_sweeps), int(opt.flat_sweeps), bool(opt.adaptive_damping), warm,
-            bool(self.linear), bool(self.identity_A), self.t0,
-            -1.0 if opt.time_budget is None else float(opt.time_budget))
-        self.repeats, self.alpha, sweeps = out["repeats"], out["alpha"], out["sweeps"]
-        hist, times, alphas = out["hist"], out["times"], out["alphas"]
-        status, reason = "not_converged", ""
-        rel, dx, stop = out["rel"], out["dx"], out["stop"]
-        if stop == 0:
-            status = "converged"
-            reason = f"relative cost change {rel:.2g} < {opt.cost_tol:g} and trajectory change {dx:.2g}"
-        elif stop == 1:
-            status = "converged"
-            reason = (f"cost flat: relative cost change < {opt.cost_tol:g} for {out['flat']} sweeps "
-                      f"(last {rel:.2g}; trajectory change {dx:.2g})")
-        elif stop == 2:
-            reason = (f"sweep budget {opt.max_sweeps} exhausted: relative cost change {rel:.2g}, "
-                      f"trajectory change {dx:.2g}")
-        elif stop == 3:
-            reason = f"time budget {opt.time_budget:g} s exhausted after {sweeps} sweeps"
-        elif stop == 4:
-            reason = f"time budget {opt.time_budget:g} s exhausted during sweep {sweeps + 1}"
-        elif stop == 5:
-            reason = f"numerical failure in sweep {sweeps + 1}: {out['message']}"
-        else:
-            reason = f"numerical failure in sweep {sweeps} (non-finite belief)"
+            return loop.run_loop(self, d, warm, self.opt)
+        best = {k: np.empty_like(getattr(d, k)) for k in loop.BEST}
+        self.core.bind_best(*(best[k] for k in loop.BEST))
+        out = self.core.solve_loop(loop.loop_options(self.opt), warm, bool(d.linear), bool(d.identity_A), d.t0)
         if out["has_best"]:
             best["cost"], best["sweep"] = out["best_cost"], out["best_sweep"]
-            if out["best_parts"]:  # the cost of clamp(best b), as _result evaluates it
-                self.problem.memo(self._clamp(best["b"]), out["best_parts"])
+            if out["best_parts"]:  # the cost of clamp(best b), as the result evaluates it
+                self._cost.memo(d.clamp(best["b"]), out["best_parts"])
         else:  # failed inside the first sweep
-            best = self._snapshot(np.inf)
-        if hist and best["cost"] < hist[-1] * (1 - 1e-9):
-            reason += f"; returned the best sweep ({best.get('sweep', 0)}, cost {best['cost']:.6g}), not the last"
-        return self._result(best, hist, times, alphas, sweeps, status, reason)
+            best = d.snapshot(np.inf)
+        return loop.LoopOut(out["hist"], out["times"], out["alphas"], out["sweeps"], out["repeats"], out["alpha"],
+                            out["status"], out["reason"], best)
 
-    # -- the kernels ------------------------------------------------------------------------------
-    def _linearize(self, ts):
-        self._bind()
-        self._run(self.core.linearize, np.atleast_1d(np.asarray(ts, dtype=np.int64)).tolist())
+    def cost(self, X):
+        return self._cost.cost(X)
 
-    def _tasks(self, ts):
-        self._bind()
-        self._run(self.core.tasks, np.atleast_1d(np.asarray(ts, dtype=np.int64)).tolist())
+    def covariances(self, Bprec):
+        return _core.spd_inverses(np.ascontiguousarray(Bprec))
 
-    def _bwd(self, t, R, r):
-        if R is not self.R or r is not self.r:
-            return super()._bwd(t, R, r)
-        self._bind()
-        self.core.bwd(int(t), False)  # (the warm start's loop: one cheap call per step)
+    # -- the kernels of loop.run_loop -------------------------------------------------------------
+    def _deadline(self):
+        return np.inf if self.d.deadline is None else self.d.deadline
 
-    def _forward_sweep(self, cold):
-        self._bind()
-        self.repeats += self._run(self.core.forward_sweep, bool(cold), float(self.alpha), bool(self.linear),
-                                  bool(self.identity_A), self._deadline())
+    def warm_messages(self):
+        self.core.tasks(list(range(self.d.T + 1)))
+        for t in range(self.d.T - 1, 0, -1):
+            self.core.bwd(t, False)
 
-    def _backward_sweep(self):
-        self._bind()
-        self.repeats += self._run(self.core.backward_sweep, float(self.alpha), bool(self.linear),
-                                  bool(self.identity_A), self._deadline())
+    def forward_sweep(self, cold, alpha):
+        try:  # (_core.NotPositiveDefinite is a numpy LinAlgError: the loop reports it)
+            return self.core.forward_sweep(bool(cold), float(alpha), bool(self.d.linear), bool(self.d.identity_A),
+                                           self._deadline())
+        except _core.TimeUp:
+            raise loop.TimeUp() from None
+
+    def backward_sweep(self, alpha):
+        try:
+            return self.core.backward_sweep(float(alpha), bool(self.d.linear), bool(self.d.identity_A),
+                                            self._deadline())
+        except _core.TimeUp:
+            raise loop.TimeUp() from None
 
 
-def for_solver(solver):
-    """solver.py's dispatch hook: the compiled twin of ``solver`` or None (numpy path)."""
-    backend = getattr(solver.opt, "backend", "auto")
-    if backend == "numpy":
-        return None
-    fast = CompiledAICO.make(solver)
-    if fast is None and backend == "compiled":
-        raise ValueError(f"backend='compiled' but {build_core(solver.problem, solver.opt)[1]}")
-    return fast
+loop.register("compiled", CompiledBackend.make)

@@ -1,11 +1,10 @@
 """The straightforward implementation, for the benchmark's baseline: the same AICO sweeps, with every
 message computed as the thesis' equations read (3.1.46-3.1.58, per-step ``np.linalg.inv``, A_t^-1
 formed explicitly) and the tasks evaluated one time step at a time (KDL calls per step).
-Same rules as agsim_aico.solver: adaptive damping (alpha halved, down to ``alpha_min``, after a sweep whose
-cost rises above the best so far; the best sweep is returned), x_hat clamped to the state bounds before the task
-messages (the joint-limit task acts at a clamped point), converged on (cost change < cost_tol and trajectory
-change < x_tol) or on a flat cost for ``flat_sweeps`` sweeps, and a converged belief more than ``bound_tol``
-outside the bounds (the final clamp would move the plan) reported not converged.
+The loop's rules are every backend's, ``_core.LoopRule`` (adaptive damping, the best sweep, the stopping rules,
+their wording: agsim_aico.loop); x_hat is clamped to the state bounds before the task messages (the joint-limit
+task acts at a clamped point), and a converged belief more than ``bound_tol`` outside the bounds (the final
+clamp would move the plan) is reported not converged.
 
 Backward messages are kept as V_t^-1 and V_t^-1 v_t (Appendix 0.1 initialises V^-1 = 0);
 (V^-1 + R)^-1 is singular at t = T for a rank-deficient R_T, so 3.1.50-3.1.51 are used in their
@@ -89,9 +88,14 @@ def naive_solve(problem, alpha=1.0, theta=0.1, max_repeats=3, max_sweeps=50, min
 
     for t in range(T + 1):
         access(t)
-    hist, times, k, flat = [], [], 0, 0
-    status, reason, prev, best = "not_converged", "", b.copy(), (np.inf, b.copy())
-    while True:
+    from agsim_aico import _core  # the loop's rules (damping, best sweep, stopping), as every AICO loop
+    rule = _core.LoopRule(_core.LoopOptions(
+        alpha=alpha, alpha_min=alpha_min, alpha_recovery=1.0, cost_tol=cost_tol, x_tol=x_tol, max_sweeps=max_sweeps,
+        min_sweeps=min_sweeps, flat_sweeps=flat_sweeps, adaptive=True, time_budget=-1.0))
+    hist, times, k = [], [], 0
+    prev, best = b.copy(), (np.inf, b.copy())
+    while rule.running:
+        alpha = rule.alpha
         for t in range(1, T + 1):
             slice_(t, k, True)
         for t in range(T - 1, 0, -1):
@@ -99,24 +103,12 @@ def naive_solve(problem, alpha=1.0, theta=0.1, max_repeats=3, max_sweeps=50, min
         k += 1
         X = clamp(b)
         hist.append(P.cost(X)[0])
-        if hist[-1] <= best[0]:
-            best = (hist[-1], b.copy())
-        elif hist[-1] > best[0] * (1 + 1e-9):
-            alpha = max(alpha * 0.5, alpha_min)
         times.append(time.perf_counter() - t0)
         dx = float(np.max(np.abs(b - prev)))
         prev = b.copy()
-        rel = abs(hist[-1] - hist[-2]) / abs(hist[-1]) if len(hist) > 1 else np.inf
-        flat = flat + 1 if rel < cost_tol else 0
-        if k >= min_sweeps and rel < cost_tol and dx < x_tol:
-            status, reason = "converged", f"relative cost change {rel:.2g}, trajectory change {dx:.2g}"
-            break
-        if k >= min_sweeps and flat >= flat_sweeps:
-            status, reason = "converged", f"cost flat for {flat} sweeps (trajectory change {dx:.2g})"
-            break
-        if k >= max_sweeps:
-            reason = f"sweep budget {max_sweeps} exhausted"
-            break
+        if rule.after_sweep(k, hist[-1], dx, times[-1]):
+            best = (hist[-1], b.copy())
+    status, reason = rule.status, rule.reason
     b = best[1]
     X = clamp(b)
     excess = float(np.max(np.abs(X - b)))

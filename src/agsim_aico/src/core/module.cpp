@@ -103,6 +103,41 @@ PYBIND11_MODULE(_core, m) {
           },
           py::arg("q"), py::arg("upto") = -1, "point_jacobian by KDL's ChainFkSolverPos_recursive and ChainJntToJacSolver");
 
+  py::class_<agsim_aico::LoopOptions>(m, "LoopOptions", "agsim_aico.solver.Options' loop fields (no defaults here)")
+      .def(py::init([](double alpha, double alpha_min, double alpha_recovery, double cost_tol, double x_tol,
+                       int max_sweeps, int min_sweeps, int flat_sweeps, bool adaptive, double time_budget) {
+             return agsim_aico::LoopOptions{alpha,      alpha_min,  alpha_recovery, cost_tol, x_tol,
+                                            max_sweeps, min_sweeps, flat_sweeps,    adaptive, time_budget};
+           }),
+           py::arg("alpha"), py::arg("alpha_min"), py::arg("alpha_recovery"), py::arg("cost_tol"), py::arg("x_tol"),
+           py::arg("max_sweeps"), py::arg("min_sweeps"), py::arg("flat_sweeps"), py::arg("adaptive"),
+           py::arg("time_budget"));
+
+  py::enum_<agsim_aico::Stop>(m, "Stop")
+      .value("RUNNING", agsim_aico::RUNNING)
+      .value("CONVERGED", agsim_aico::CONVERGED)
+      .value("FLAT", agsim_aico::FLAT)
+      .value("SWEEP_BUDGET", agsim_aico::SWEEP_BUDGET)
+      .value("TIME_BETWEEN", agsim_aico::TIME_BETWEEN)
+      .value("TIME_DURING", agsim_aico::TIME_DURING)
+      .value("NUMERICAL", agsim_aico::NUMERICAL)
+      .value("NON_FINITE", agsim_aico::NON_FINITE);
+
+  py::class_<agsim_aico::LoopRule>(m, "LoopRule", "The loop's rules (damping, best sweep, stopping) and their wording")
+      .def(py::init<const agsim_aico::LoopOptions&>(), py::arg("options"))
+      .def("initial", &agsim_aico::LoopRule::initial, py::arg("c0"), "The warm start's cost (sweep 0)")
+      .def("after_sweep", &agsim_aico::LoopRule::after_sweep, py::arg("sweeps"), py::arg("cost"), py::arg("dx"),
+           py::arg("elapsed"), "After a sweep: True if it is the best so far; then alpha and stop")
+      .def("fail", &agsim_aico::LoopRule::fail, py::arg("sweeps_done"), py::arg("why"), py::arg("message") = "")
+      .def_property_readonly("stop", &agsim_aico::LoopRule::stop)
+      .def_property_readonly("running", [](const agsim_aico::LoopRule& r) { return r.stop() == agsim_aico::RUNNING; })
+      .def_property_readonly("alpha", &agsim_aico::LoopRule::alpha)
+      .def_property_readonly("has_best", &agsim_aico::LoopRule::has_best)
+      .def_property_readonly("best_cost", &agsim_aico::LoopRule::best_cost)
+      .def_property_readonly("best_sweep", &agsim_aico::LoopRule::best_sweep)
+      .def_property_readonly("status", &agsim_aico::LoopRule::status)
+      .def_property_readonly("reason", &agsim_aico::LoopRule::reason);
+
   py::class_<Sweeper>(m, "Sweeper", py::dynamic_attr())
       .def(py::init(&Sweeper::create), py::arg("n"), py::arg("m"), py::arg("T"))
       .def("set_constant_model", &Sweeper::set_constant_model)
@@ -176,28 +211,11 @@ PYBIND11_MODULE(_core, m) {
           "Buffers of the best-sweep snapshot (they must stay alive and C-contiguous while bound)")
       .def(
           "solve_loop",
-          [](Sweeper& s, double alpha, double alpha_min, double alpha_recovery, double cost_tol, double x_tol,
-             int max_sweeps, int min_sweeps, int flat_sweeps, bool adaptive, bool warm, bool linear, bool identity_A,
-             double t0, double time_budget) {
-            agsim_aico::LoopOptions o;
-            o.alpha = alpha;
-            o.alpha_min = alpha_min;
-            o.alpha_recovery = alpha_recovery;
-            o.cost_tol = cost_tol;
-            o.x_tol = x_tol;
-            o.max_sweeps = max_sweeps;
-            o.min_sweeps = min_sweeps;
-            o.flat_sweeps = flat_sweeps;
-            o.adaptive = adaptive;
-            o.warm = warm;
-            o.linear = linear;
-            o.identity_A = identity_A;
-            o.t0 = t0;
-            o.time_budget = time_budget;
+          [](Sweeper& s, const agsim_aico::LoopOptions& o, bool warm, bool linear, bool identity_A, double t0) {
             agsim_aico::LoopOut r;
             {
               py::gil_scoped_release nogil;
-              r = s.solve_loop(o);
+              r = s.solve_loop(o, warm, linear, identity_A, t0);
             }
             py::dict d;
             d["hist"] = r.hist;
@@ -207,21 +225,17 @@ PYBIND11_MODULE(_core, m) {
             d["sweeps"] = r.sweeps;
             d["repeats"] = r.repeats;
             d["best_sweep"] = r.best_sweep;
-            d["flat"] = r.flat;
             d["has_best"] = r.has_best;
             d["best_cost"] = r.best_cost;
-            d["rel"] = r.rel;
-            d["dx"] = r.dx;
             d["alpha"] = r.alpha;
             d["stop"] = r.stop;
-            d["message"] = r.message;
+            d["status"] = r.status;
+            d["reason"] = r.reason;
             return d;
           },
-          py::arg("alpha"), py::arg("alpha_min"), py::arg("alpha_recovery"), py::arg("cost_tol"), py::arg("x_tol"),
-          py::arg("max_sweeps"), py::arg("min_sweeps"), py::arg("flat_sweeps"), py::arg("adaptive"), py::arg("warm"),
-          py::arg("linear"), py::arg("identity_A"), py::arg("t0"), py::arg("time_budget"),
-          "solver.AICO.solve's sweep loop in one call (time_budget < 0: none); the best sweep's arrays go to the "
-          "bind_best buffers")
+          py::arg("options"), py::arg("warm"), py::arg("linear"), py::arg("identity_A"), py::arg("t0"),
+          "The whole sweep loop in one call, under LoopRule (options: LoopOptions); the best sweep's arrays go "
+          "to the bind_best buffers")
       .def("linearize",
            [](Sweeper& s, const std::vector<int>& ts) {
              for (int t : ts) s.linearize(t);

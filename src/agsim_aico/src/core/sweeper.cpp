@@ -611,92 +611,68 @@ class SweeperN : public Sweeper {
     return ts.tv_sec + 1e-9 * ts.tv_nsec;
   }
 
-  LoopOut solve_loop(const LoopOptions& o) override {  // solver.AICO.solve from "hist, times, alphas = ..."
+  LoopOut solve_loop(const LoopOptions& o, bool warm, bool linear, bool identity_A, double t0) override {
+    // solver.AICO.solve's loop after its set-up; the rules are LoopRule's (loop_rule.cpp)
     const int n = n_;
     const size_t nv = static_cast<size_t>((T_ + 1) * n);
-    identity_model_ = o.identity_A;
-    const double deadline = o.time_budget < 0 ? INFINITY : o.t0 + o.time_budget;
+    identity_model_ = identity_A;
+    const double deadline = o.time_budget < 0 ? INFINITY : t0 + o.time_budget;
     LoopOut out;
-    double alpha = o.alpha;
+    LoopRule rule(o);
     std::vector<double> X(nv), prev_b(nv), parts;
     auto record = [&](double c) {
       out.hist.push_back(c);
-      out.times.push_back(now() - o.t0);
-      out.alphas.push_back(alpha);
+      out.times.push_back(now() - t0);
+      out.alphas.push_back(rule.alpha());
     };
-    auto take_best = [&](double c, int sweep) {
-      snapshot();
-      out.has_best = true;
-      out.best_cost = c;
-      out.best_parts = parts;
-      out.best_sweep = sweep;
-    };
-    if (o.warm) {  // backward messages from the warm start's linearisation, so sweep 1 starts from it
-      for (int t = 0; t <= T_; ++t) tasks(t);
-      for (int t = T_ - 1; t >= 1; --t) bwd(t, false);
-      const double c0 = cost(b_, parts, o.linear);
-      record(c0);
-      take_best(c0, 0);
-      out.best_parts.clear();  // the cost of b, not of clamp(b): _result evaluates it again
-    }
     std::copy(b_, b_ + nv, prev_b.begin());
-    int sweeps = 0, flat = 0;
+    int sweeps = 0;
     try {
+      if (warm) {  // backward messages from the warm start's linearisation, so sweep 1 starts from it
+        for (int t = 0; t <= T_; ++t) tasks(t);
+        for (int t = T_ - 1; t >= 1; --t) bwd(t, false);
+        const double c0 = cost(b_, parts, linear);
+        record(c0);
+        rule.initial(c0);
+        snapshot();
+        out.best_parts.clear();  // the cost of b, not of clamp(b): _result evaluates it again
+      }
       while (true) {
-        out.repeats += forward_sweep(sweeps == 0 && !o.warm, alpha, o.linear, o.identity_A, deadline);
-        out.repeats += backward_sweep(alpha, o.linear, o.identity_A, deadline);
+        out.repeats += forward_sweep(sweeps == 0 && !warm, rule.alpha(), linear, identity_A, deadline);
+        out.repeats += backward_sweep(rule.alpha(), linear, identity_A, deadline);
         ++sweeps;
         std::copy(b_, b_ + nv, X.begin());
         bool finite = true;
         for (int t = 0; t <= T_; ++t) clamp(X.data() + t * n);
         for (double v : X) finite = finite && std::isfinite(v);
         if (!finite) {
-          out.stop = 6;
+          rule.fail(sweeps, NON_FINITE);
           break;
         }
-        const double c = cost(X.data(), parts, o.linear);
+        const double c = cost(X.data(), parts, linear);
         record(c);
         double dx = 0.0;
         for (size_t i = 0; i < nv; ++i) dx = std::max(dx, std::abs(b_[i] - prev_b[i]));
         std::copy(b_, b_ + nv, prev_b.begin());
-        const size_t k = out.hist.size();
-        const double rel = k > 1 ? std::abs(out.hist[k - 1] - out.hist[k - 2]) / std::max(std::abs(out.hist[k - 1]), 1e-300)
-                                 : INFINITY;
-        out.rel = rel;
-        out.dx = dx;
-        if (!out.has_best || c <= out.best_cost) {
-          take_best(c, sweeps);
-          alpha = std::min(o.alpha, alpha * o.alpha_recovery);
-        } else if (o.adaptive && c > out.best_cost * (1 + 1e-9)) {
-          alpha = std::max(alpha * 0.5, o.alpha_min);
+        if (rule.after_sweep(sweeps, c, dx, now() - t0)) {
+          snapshot();
+          out.best_parts = parts;
         }
-        flat = rel < o.cost_tol ? flat + 1 : 0;
-        out.flat = flat;
-        if (sweeps >= o.min_sweeps && rel < o.cost_tol && dx < o.x_tol) {
-          out.stop = 0;
-          break;
-        }
-        if (sweeps >= o.min_sweeps && flat >= o.flat_sweeps) {
-          out.stop = 1;
-          break;
-        }
-        if (sweeps >= o.max_sweeps) {
-          out.stop = 2;
-          break;
-        }
-        if (o.time_budget >= 0 && now() - o.t0 > o.time_budget) {
-          out.stop = 3;
-          break;
-        }
+        if (rule.stop() != RUNNING) break;
       }
     } catch (const TimeUp&) {
-      out.stop = 4;
+      rule.fail(sweeps, TIME_DURING);
     } catch (const NotPositiveDefinite& e) {
-      out.stop = 5;
-      out.message = e.what();
+      rule.fail(sweeps, NUMERICAL, e.what());
     }
     out.sweeps = sweeps;
-    out.alpha = alpha;
+    out.alpha = rule.alpha();
+    out.stop = rule.stop();
+    out.status = rule.status();
+    out.reason = rule.reason();
+    out.has_best = rule.has_best();
+    out.best_cost = rule.best_cost();
+    out.best_sweep = rule.best_sweep();
     return out;
   }
 

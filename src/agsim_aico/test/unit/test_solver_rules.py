@@ -66,3 +66,72 @@ def test_request_checks(robot):
     assert "H_diag" in finite_vector("H_diag", [1, 0, 1], 3, positive=True)
     assert finite_vector("goal", [1.0, 2.0, 3.0]) is None
     assert "limits" in joint_start_error(robot, np.r_[5.0, np.zeros(8)])
+
+
+def _rule(**kw):
+    from agsim_aico import _core
+    o = dict(alpha=0.8, alpha_min=0.1, alpha_recovery=1.0, cost_tol=1e-3, x_tol=1.0, max_sweeps=10, min_sweeps=2,
+             flat_sweeps=3, adaptive=True, time_budget=-1.0)
+    o.update(kw)
+    return _core.LoopRule(_core.LoopOptions(**o))
+
+
+def test_loop_rule_converges_and_says_it_returned_the_best_sweep():
+    """The one loop rule (C++, both backends call it): sweep 2's relative change 0.01 / 100.01 < 1e-3 with dx < 1
+    converges; its cost is above sweep 1's, so the best sweep (1) is returned and the reason says so."""
+    r = _rule()
+    assert r.after_sweep(1, 100.0, 0.5, 0.0) and r.running
+    assert not r.after_sweep(2, 100.01, 0.5, 0.0)
+    assert r.status == "converged" and not r.running
+    assert r.reason == ("relative cost change 0.0001 < 0.001 and trajectory change 0.5; "
+                        "returned the best sweep (1, cost 100), not the last")
+    assert r.best_sweep == 1 and r.best_cost == 100.0
+
+
+def test_loop_rule_damping_flat_cost_budgets():
+    r = _rule(x_tol=1e-9)
+    r.after_sweep(1, 10.0, 1.0, 0.0)
+    r.after_sweep(2, 20.0, 1.0, 0.0)           # above the best: alpha halves
+    assert r.alpha == pytest.approx(0.4)
+    r.after_sweep(3, 40.0, 1.0, 0.0)
+    r.after_sweep(4, 80.0, 1.0, 0.0)
+    assert r.alpha == pytest.approx(0.1)       # not below alpha_min
+    r = _rule(x_tol=1e-9)
+    for k in range(1, 4):                      # rel = inf, 0, 0: flat 2 < 3
+        r.after_sweep(k, 5.0, 1.0, 0.0)
+        assert r.running
+    r.after_sweep(4, 5.0, 1.0, 0.0)
+    assert r.status == "converged" and r.reason.startswith("cost flat: relative cost change < 0.001 for 3 sweeps")
+    r = _rule(max_sweeps=2, cost_tol=0.0)
+    r.after_sweep(1, 3.0, 1.0, 0.0)
+    r.after_sweep(2, 2.0, 1.0, 0.0)
+    assert r.status == "not_converged" and r.reason.startswith("sweep budget 2 exhausted")
+    r = _rule(cost_tol=0.0, time_budget=0.5)
+    r.after_sweep(1, 3.0, 1.0, 0.6)
+    assert r.reason == "time budget 0.5 s exhausted after 1 sweeps"
+
+
+def test_time_budget_option_is_checked():
+    prob = arm.reach_problem(load_robot(), [2.73, -2.11, 1.55], T=5)
+    for bad in (-1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="time_budget"):
+            AICO(prob, time_budget=bad)
+
+
+def load_robot():
+    from agsim_description import load_model
+    return load_model()
+
+
+def test_request_bounds_from_the_solver_arithmetic():
+    """The node's bounds (agsim_aico.request_bounds): the defaults pass, and the issue's probes name field and
+    bound; the conditioning bound is the one the solver fails beyond (H 1e-10 s at h 0.1 s: ratio 4e14)."""
+    from agsim_aico import request_bounds as b
+    assert b.step(0.1, 100) is None and b.time_budget(0.0) is None and b.precision("rho_final", 1e5) is None
+    assert "h: must lie in [0.001, 10] s" in b.step(1e9, 100)
+    assert "T: the duration T h = 5000 s exceeds 3600 s" in b.step(1.0, 5000)
+    assert "time_budget" in b.time_budget(-1.0)
+    assert "rho_final: must be at most 1e+10" in b.precision("rho_final", 1e300)
+    assert "H_diag: values must lie in [1e-06, 1e+06] s" in b.control_weight([1e-300] * 9, 0.1, False)
+    assert b.conditioning(0.1 * 10.0, 0.1, [0.1 * 1e-2, 1e5], ["rho_path", "rho_final"]) is None
+    assert "H_diag and rho_final" in b.conditioning(0.1 * 1e-10, 0.1, [1e-3, 1e5], ["rho_path", "rho_final"])
