@@ -7,7 +7,8 @@ Reads /joint_states for the start; on request executes the plan through agsim_si
 control_msgs/FollowJointTrajectory servers of ~controller_list, default the simulator's
 /arm_gantry_controller/follow_joint_trajectory) and reports the executed end-effector error (FK of the
 final measured joint state) and the executor's outcome.
-Parameters: ~default_T (100), ~default_h (0.1), ~time_budget (10 s), ~action_wait (5 s: the executor's
+Parameters: ~default_T (100), ~default_h (0.1), ~time_budget (10 s: the whole answer's, solves, restarts,
+retime and verdict; a request's time_budget replaces it), ~action_wait (5 s: the executor's
 wait for the action servers), ~state_wait (3 s wall: how long a request without a start waits for the first
 /joint_states), ~goal_time (goal_time_tolerance of the executed goal; 0, the default, keeps
 the controller's constraints/goal_time),
@@ -17,7 +18,9 @@ Costs are in physical units (agsim_aico.arm.reach / arm.track: H in s, path and 
 second and m^2, the goal precision per m^2), so T and h change the resolution, not the answer; a request
 with per_step = true uses the thesis' per-step form (arm.reach_problem / arm.tracking_problem), as the
 reproductions do.
-Bad requests get success = false, status invalid_request and a message naming the field. ``success``
+Bad requests get success = false, status invalid_request and a message naming the field and the bound
+(agsim_aico.request_bounds: the step, the duration, the weights, their conditioning, the time budget, the
+obstacle count). ``success``
 means "reached within ~reach_tolerance and every limit respected" (agsim_aico.requests.judge_plan: the
 solver's hard constraints, the velocity limit and agsim_sim.validate's static checks of the timed plan);
 otherwise status not_reached (with the distance), velocity_limit_violated, limit_violated or
@@ -38,6 +41,7 @@ from sensor_msgs.msg import JointState  # noqa: E402
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint  # noqa: E402
 
 from agsim_aico import AICO, arm, obstacles, planner, timing  # noqa: E402
+from agsim_aico import request_bounds as bounds  # noqa: E402
 from agsim_aico.defaults import ARM_OPTIONS  # noqa: E402
 from agsim_aico.requests import (REACH_TOLERANCE, finite_vector, joint_start_error, judge_plan,  # noqa: E402
                                  workspace_distance)
@@ -97,6 +101,54 @@ class AicoNode:
         H, e = (None, None) if err else self.H(req.H_diag)
         return q0, H, err or e
 
+    def numbers(self, req, h, T=None, points=None):
+        """The request's step, duration, weights and time budget within agsim_aico.request_bounds (a
+        reach has rho_path and rho_final, a tracking request rho); the first reason or None."""
+        reach = points is None
+        err = bounds.step(h, T, points) or bounds.time_budget(req.time_budget)
+        if reach:
+            err = (err or bounds.precision("rho_path", req.rho_path, default_below=-math.inf)
+                   or (f"rho_final: must be >= 0 (0: the default), got {req.rho_final:g}" if req.rho_final < 0
+                       else bounds.precision("rho_final", req.rho_final)))
+        else:
+            err = err or (f"rho: must be >= 0 (0: the default), got {req.rho:g}" if req.rho < 0
+                          else bounds.precision("rho", req.rho))
+        if err or (len(req.H_diag) and len(req.H_diag) != self.robot.n):
+            return err   # (a wrong H_diag length is refused by start_and_H)
+        if len(req.H_diag):
+            err = bounds.control_weight(req.H_diag, h, req.per_step)
+            if err:
+                return err
+        # per-step transition weight and task precisions as the builders make them (arm.reach / reach_problem,
+        # arm.track / tracking_problem)
+        Hs = np.asarray(req.H_diag, float) if len(req.H_diag) else None
+        if req.per_step:
+            Hmin = 1.0 if Hs is None else float(Hs.min())
+            rhos = ([1e-3 if req.rho_path < 0 else req.rho_path, 1e3 if req.rho_final <= 0 else req.rho_final]
+                    if reach else [1e4 if req.rho <= 0 else req.rho])
+        else:
+            Hmin = h * (arm.CONTROL_WEIGHT if Hs is None else float(Hs.min()))
+            rhos = ([h * (arm.PATH_WEIGHT if req.rho_path < 0 else req.rho_path),
+                     arm.GOAL_WEIGHT if req.rho_final <= 0 else req.rho_final]
+                    if reach else [h * (arm.TRACKING_WEIGHT if req.rho <= 0 else req.rho)])
+        return bounds.conditioning(Hmin, h, rhos, ["rho_path", "rho_final"] if reach else ["rho"])
+
+    #: the answer's tail after the solves (retime, verdict), s per (T + 1) x (1 + obstacles): measured 3.4e-3 on
+    #: the development VM under load (5.8 s for 16 obstacles, 22 s for 64; 0.55 s without); learnt per answer
+    TAIL_RATE = 5e-3
+
+    def solve_budget(self, budget, T):
+        """The solves' share of an answer's time ``budget``: the rest is reserved for the retime and the verdict,
+        whose cost grows with the steps and the obstacles (at most half the budget)."""
+        units = (T + 1) * (1 + len(self.obstacles))
+        return budget - min(0.5 * budget, getattr(self, "tail_rate", self.TAIL_RATE) * units)
+
+    def learn_tail(self, plan, T):
+        """Update the tail's rate from an answer with one solve (its time is the result's own)."""
+        if plan.attempts == 1 and not getattr(plan.result, "tighten_rounds", 0):
+            rate = max(0.0, plan.solve_time - plan.result.solve_time) / ((T + 1) * (1 + len(self.obstacles)))
+            self.tail_rate = max(rate, 0.5 * getattr(self, "tail_rate", self.TAIL_RATE))
+
     def H(self, H_diag):
         if not len(H_diag):
             return None, None
@@ -110,11 +162,7 @@ class AicoNode:
         T = self.T if req.T == 0 else req.T
         h = self.h if req.h == 0 else req.h
         err = (finite_vector("goal", goal) or (f"T: must be >= 1, got {req.T}" if T < 1 else None)
-               or (f"h: must be finite and > 0, got {req.h}" if not (math.isfinite(h) and h > 0) else None)
-               or finite_vector("rho_path", [req.rho_path]) or finite_vector("rho_final", [req.rho_final])
-               or finite_vector("time_budget", [req.time_budget]))
-        if err is None and T > 5000:
-            err = f"T: at most 5000 steps, got {T}"
+               or (f"T: at most 5000 steps, got {T}" if T > 5000 else None) or self.numbers(req, h, T=T))
         if err is None:
             far = workspace_distance(self.robot, goal)
             if far > 0:
@@ -122,7 +170,7 @@ class AicoNode:
         q0, H, err = self.start_and_H(req, err)
         if err:
             return self.refuse(resp, err)
-        budget = self.time_budget if req.time_budget <= 0 else req.time_budget
+        budget = self.time_budget if req.time_budget == 0 else req.time_budget
         if req.per_step:   # the thesis' per-step form (5.1.3), as its reproductions use
             prob = arm.reach_problem(self.robot, goal, T=T, h=h, H=H, q0=q0, obstacles=self.obstacles,
                                      rho_path=1e-3 if req.rho_path < 0 else req.rho_path,
@@ -131,12 +179,15 @@ class AicoNode:
             prob = arm.reach(self.robot, goal, duration=T * h, h=h, H=H, q0=q0, obstacles=self.obstacles,
                              path_weight=arm.PATH_WEIGHT if req.rho_path < 0 else req.rho_path,
                              goal_weight=arm.GOAL_WEIGHT if req.rho_final <= 0 else req.rho_final)
-        plan = planner.plan_reach(self.robot, goal, problem=prob, tolerance=self.reach_tol, time_budget=budget,
+        solve_budget = self.solve_budget(budget, T)
+        plan = planner.plan_reach(self.robot, goal, problem=prob, tolerance=self.reach_tol, time_budget=solve_budget,
                                   obstacles=self.obstacles)
+        self.learn_tail(plan, T)
         resp.final_ee_error = float(plan.final_ee_error)
         resp.trajectory = self.to_msg(plan.times, plan.positions, plan.velocities, plan.accelerations)
         resp.cost, resp.sweeps, resp.solve_time = float(plan.result.cost), int(plan.sweeps), float(plan.solve_time)
         resp.success, resp.status, resp.message = bool(plan.success), plan.status, plan.message
+        resp.message += f"; answered in {plan.solve_time:.2f} s of the {budget:g} s time budget"
         if req.execute and resp.success:
             self.execute(resp, resp.trajectory, goal)
         rospy.loginfo("plan_reach: %s, %s", resp.status, resp.message)
@@ -149,11 +200,9 @@ class AicoNode:
         err = None
         if len(ref) < 2:
             err = f"reference: needs at least 2 points (t = 0..T, T >= 1), got {len(ref)}"
-        err = (err or finite_vector("reference", ref) or finite_vector("rho", [req.rho])
-               or (f"h: must be finite and > 0, got {req.h}" if not (math.isfinite(h) and h > 0) else None)
-               or finite_vector("time_budget", [req.time_budget]))
-        if err is None and len(ref) > 5001:
-            err = f"reference: at most 5001 points, got {len(ref)}"
+        err = (err or finite_vector("reference", ref)
+               or (f"reference: at most 5001 points, got {len(ref)}" if len(ref) > 5001 else None)
+               or self.numbers(req, h, points=len(ref)))
         if err is None:
             far = max(workspace_distance(self.robot, p) for p in ref)
             if far > 0:
@@ -161,7 +210,7 @@ class AicoNode:
         q0, H, err = self.start_and_H(req, err)
         if err:
             return self.refuse(resp, err)
-        budget = self.time_budget if req.time_budget <= 0 else req.time_budget
+        budget = self.time_budget if req.time_budget == 0 else req.time_budget
         if req.per_step:
             prob = arm.tracking_problem(self.robot, ref, h=h, H=H, rho=1e4 if req.rho <= 0 else req.rho, q0=q0)
         else:
@@ -190,6 +239,9 @@ class AicoNode:
 
     def set_obstacles(self, req):
         """Replace the arm's obstacles (the planner node's SetObstacles; an empty list clears them)."""
+        err = bounds.obstacle_count(len(req.obstacles))
+        if err:
+            return SetObstaclesResponse(False, err)
         try:
             obs = [obstacles.from_msg(o.shape, o.pose, o.name) for o in req.obstacles]  # checked on creation
         except (TypeError, ValueError) as e:
