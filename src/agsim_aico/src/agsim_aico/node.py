@@ -137,10 +137,10 @@ class AicoNode:
     #: the development VM under load (5.8 s for 16 obstacles, 22 s for 64; 0.55 s without); learnt per answer
     TAIL_RATE = 5e-3
 
-    def solve_budget(self, budget, T):
+    def solve_budget(self, budget, T, obstacles=None):
         """The solves' share of an answer's time ``budget``: the rest is reserved for the retime and the verdict,
         whose cost grows with the steps and the obstacles (at most half the budget)."""
-        units = (T + 1) * (1 + len(self.obstacles))
+        units = (T + 1) * (1 + (len(self.obstacles) if obstacles is None else obstacles))
         return budget - min(0.5 * budget, getattr(self, "tail_rate", self.TAIL_RATE) * units)
 
     def learn_tail(self, plan, T):
@@ -215,7 +215,7 @@ class AicoNode:
             prob = arm.tracking_problem(self.robot, ref, h=h, H=H, rho=1e4 if req.rho <= 0 else req.rho, q0=q0)
         else:
             prob = arm.track(self.robot, ref, h=h, H=H, weight=arm.TRACKING_WEIGHT if req.rho <= 0 else req.rho, q0=q0)
-        res = AICO(prob, **ARM_OPTIONS, time_budget=budget).solve()
+        res = AICO(prob, **ARM_OPTIONS, time_budget=self.solve_budget(budget, len(ref) - 1, obstacles=0)).solve()
         X = res.trajectory
         P = np.array([self.robot.fk(q) for q in X])
         e = np.linalg.norm(P - ref, axis=1)

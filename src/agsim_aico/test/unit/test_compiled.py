@@ -242,3 +242,18 @@ def test_time_budget_between_sweeps_is_reported_after_the_sweep(robot):
     res = AICO(prob, backend="compiled", time_budget=1e-3, **d.ARM_OPTIONS).solve()
     assert res.status == "not_converged" and "time budget" in res.reason
     assert len(res.cost_history) == res.sweeps and np.all(np.isfinite(res.trajectory))
+
+
+def test_one_loop_contract():
+    """The front (solver.AICO) and its backends meet only through agsim_aico.loop: the backends register there
+    (the compiled one first, so "auto" takes it), neither subclasses the front, and the front imports neither."""
+    import ast
+    import inspect
+    from agsim_aico import loop, numpy_loop, solver
+    assert list(loop.BACKENDS) == ["compiled", "numpy"]
+    for be in (compiled.CompiledBackend, numpy_loop.NumpyBackend):
+        assert not issubclass(be, solver.AICO)
+    tree = ast.parse(inspect.getsource(solver))
+    names = {a.name for n in ast.walk(tree) if isinstance(n, (ast.Import, ast.ImportFrom)) for a in n.names}
+    names |= {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module}
+    assert not names & {"compiled", "numpy_loop", "agsim_aico.compiled", "agsim_aico.numpy_loop", "_core"}, names
