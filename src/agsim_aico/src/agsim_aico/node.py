@@ -175,7 +175,7 @@ class AicoNode:
         t, V, A = timing.time_tracking(self.robot, X, h)
         resp.trajectory = self.to_msg(t, X, V, A)
         resp.cost, resp.sweeps, resp.solve_time = float(res.cost), int(res.sweeps), float(res.solve_time)
-        resp.success, resp.status, resp.message, _ = judge_plan(self.robot, res, None, t, X, V, A)
+        resp.success, resp.status, resp.message, _ = judge_plan(self.robot, res, None, t, X, V, A, start=prob.x0)
         resp.message += f"; runs {float(np.median(timing.reference_lag(t, h))):.2f} s behind the reference's clock"
         if req.execute and resp.success:
             self.execute(resp, resp.trajectory, ref[-1])

@@ -51,16 +51,21 @@ REACH_TOLERANCE = 5e-3
 
 
 def judge_plan(robot, result, goal, times, X, V=None, A=None, tolerance=REACH_TOLERANCE, validate=True,
-               obstacles=(), clearance=0.0):
+               obstacles=(), clearance=0.0, start=None):
     """The node's decision on a plan: (success, status, message, checks).
 
     success iff the planned end effector ends within ``tolerance`` of ``goal`` (None: not checked,
     e.g. tracking) and every limit is respected: the solver's hard constraints and velocity limit,
     and (``validate``) agsim_sim.validate's static checks of the timed plan (positions on the dense
-    spline, velocities, accelerations, torques, collisions with the tank and ``obstacles``).
+    spline, velocities, accelerations, torques, collisions with the tank and ``obstacles``) FROM
+    ``start``, the robot's state the plan is sent from (default: its first point X[0], AICO's x0, the
+    robot at rest there): the validator then joins the plan onto that state as the controller does
+    (the first segment from rest, zero acceleration), the one judge every interface shares.
     status: 'not_reached' (with the distance), 'velocity_limit_violated', 'limit_violated',
     'not_converged' with reason 'collision', or else the solver's own status ('converged' /
-    'not_converged', its reason in the message).
+    'not_converged', its reason in the message). The message carries the validator's verdict and its
+    failed checks ("validator FAIL [acceleration, torque]: ..."); ``checks`` has ``validator`` (the
+    verdict) and ``failed_checks``.
     """
     checks = {}
     msg = result.reason
@@ -80,12 +85,24 @@ def judge_plan(robot, result, goal, times, X, V=None, A=None, tolerance=REACH_TO
     if viol.get("collision", 0.0) > 0:
         return False, "not_converged", "collision: " + msg, checks
     if validate:
-        from agsim_sim.validate import validate_arrays
-        rep = validate_arrays(robot.joint_names, times, X, V, A, dynamic=False, obstacles=list(obstacles),
-                              clearance=clearance)
+        rep = validate_static(robot, times, X, V, A, X[0] if start is None else start, obstacles, clearance)
         checks["validator"] = rep.verdict
+        checks["failed_checks"] = rep.failed_checks
         if rep.verdict != "PASS":
             reasons = "; ".join(rep.reasons[:3])
             status = "not_converged" if any(r.startswith("collision") for r in rep.reasons) else "limit_violated"
-            return False, status, f"validator {rep.verdict}: {reasons}; " + msg, checks
+            return False, status, f"{verdict_line(rep)}: {reasons}; " + msg, checks
+        msg = f"{msg}; {verdict_line(rep)}"
     return True, result.status, msg, checks
+
+
+def validate_static(robot, times, X, V, A, start, obstacles=(), clearance=0.0):
+    """agsim_sim.validate's static verdict (a Report) of the timed plan sent from the robot's state ``start``."""
+    from agsim_sim.validate import validate_arrays
+    return validate_arrays(robot.joint_names, times, X, V, A, model=robot, dynamic=False, obstacles=list(obstacles),
+                           clearance=clearance, start=np.asarray(start, float))
+
+
+def verdict_line(rep):
+    """'validator PASS' / 'validator FAIL [check, ...]': the verdict and the set of failed checks, as the node says it."""
+    return f"validator {rep.verdict}" + (f" [{', '.join(rep.failed_checks)}]" if rep.failed_checks else "")

@@ -1,21 +1,28 @@
-"""Time an AICO state trajectory for execution: start and end at rest, every spline within the limits.
+"""Time an AICO state trajectory for execution: start and end at rest with zero acceleration, every
+spline within the limits.
 
 AICO's kinematic plans (q_{t+1} = q_t + h u_t) move at full speed from the first step to the last:
-a controller cannot follow a velocity step. ``retime`` keeps every waypoint and the cruise timing
-(one step per h) and adds a ramp of the path speed at both ends: s(t) accelerates from 0 to 1/h
-steps per second at the largest rate that keeps every joint within its acceleration limit, and
-decelerates the same way at the end. The plan gets longer by the ramp time 1/(h alpha).
+a controller cannot follow a velocity step. ``retime`` keeps every waypoint (waypoint k at path
+parameter s = k) and the cruise timing (one step per h) and ramps the path speed at both ends with a
+C2 profile (``ramp_profile``, eq. R1: s' = v sigma(t / t_r), sigma the cubic smoothstep), so
+s'(0) = s''(0) = 0 and the same at the end, the jerk bounded: the plan leaves its first point at rest
+with ZERO acceleration, as the controller starts (its first segment from the robot's state at rest;
+a ramp that starts at full path acceleration, the trapezoid of the first landing, makes the
+controller's quintic from rest overshoot the acceleration limit: issue 19). The ramp's peak rate alpha
+keeps every joint within its acceleration limit; the plan gets longer by the ramp time 1.5 / (h alpha).
 
 What the controller executes is the quintic spline through (t, X, V, A) (agsim_sim.trajectory, the
 JTC's QuinticSplineSegment). ``retime`` checks that spline exactly (agsim_sim.trajectory.segment_extrema:
 the real roots of its derivatives), not only at the waypoints:
-- position: on a segment where a joint's spline leaves [lower, upper], that joint's velocity and
-  acceleration are set to 0 at both of the segment's waypoints; a quintic with zero end velocities and
-  accelerations is monotone between its end points, so it stays within the limits that hold them
-  (repeated until no segment leaves them: by construction);
+- position: on a segment where a joint's spline leaves [lower, upper] (default: the waypoints' own range,
+  so within any limits the waypoints keep), that joint's velocity and acceleration are set to 0 at both
+  of the segment's waypoints; a quintic with zero end velocities and accelerations is monotone between
+  its end points, so it stays within the limits that hold them (repeated until no segment leaves them);
 - velocity and acceleration: the ramp margin shrinks until the exact spline peaks are within the
   limits, and a last uniform time scaling by k (V / k, A / k^2; the same path) makes them so by
   construction.
+Libraries measured against it (Ruckig's jerk-limited profile of s, TOPP-RA's time-optimal
+parameterisation): agsim_aico's bench_timing (``make bench``).
 """
 import numpy as np
 
@@ -74,12 +81,15 @@ def hold_within(t, X, V, A, lower, upper):
     return V, A, fixed
 
 
-def retime(X, h, acceleration_limit, velocity_limit=None, margin=0.9, lower=None, upper=None, iterations=8):
+def retime(X, h, acceleration_limit, velocity_limit=None, margin=0.9, lower=None, upper=None, iterations=8,
+           profile=None):
     """Times, velocities and accelerations for the waypoints X (T+1, n) of step h.
 
     The ramp rate alpha (steps/s^2) keeps |dq/ds| alpha <= margin * a_max for every joint; the cruise
     speed 1/h is lowered if |dq/ds| / h would exceed margin * v_max. With ``lower``/``upper`` (the
-    waypoints must lie within them) every spline stays within these position limits (hold_within).
+    waypoints must lie within them) every spline stays within these position limits (hold_within); without
+    them, within the waypoints' own range. ``profile(T, v, alpha) -> (t, s', s'')``: the path parameter's
+    timing (default ``ramp_profile``; the bench passes others).
     The margin shrinks until the quintic splines between the points (what the controller executes)
     are within the velocity and acceleration limits (exact peaks), and a final uniform time scaling
     guarantees it. Returns (t, V, A).
@@ -91,10 +101,11 @@ def retime(X, h, acceleration_limit, velocity_limit=None, margin=0.9, lower=None
         lo, hi = np.asarray(lower, float), np.asarray(upper, float)
         if np.any(X < lo) or np.any(X > hi):
             raise ValueError("retime: waypoints outside the position limits")
+    else:                       # no limits given: the splines stay within the waypoints' own range
+        lo, hi = X.min(axis=0), X.max(axis=0)
     for _ in range(iterations):
-        t, V, A = _retime(X, h, a_lim, v_lim, margin)
-        if lower is not None:
-            V, A, _ = hold_within(t, X, V, A, lo, hi)
+        t, V, A = _retime(X, h, a_lim, v_lim, margin, profile=profile)
+        V, A, _ = hold_within(t, X, V, A, lo, hi)
         ratio = _ratio(t, X, V, A, a_lim, v_lim)
         if ratio <= 1.0 or len(t) < 2:
             return t, V, A
@@ -124,7 +135,54 @@ def _cruise(X, h, velocity_limit, margin):
     return speed
 
 
-def _retime(X, h, acceleration_limit, velocity_limit, margin, alpha=None):
+#: the ramp's velocity shape: s'(t) = v sigma(t / t_r), the cubic smoothstep sigma(u) = 3u^2 - 2u^3 (eq. R1):
+#: s'' = 0 at both ends of the ramp, peak s'' = 1.5 v / t_r (at u = 1/2), jerk (6 v / t_r^2)(1 - 2u): bounded
+RAMP_PEAK = 1.5
+
+
+def ramp_profile(T, speed, alpha):
+    """The path parameter's C2 timing over steps s = 0..T: (t, s', s'') at each integer s.
+
+    Ramp up over t_r = 1.5 v / alpha (peak s'' = alpha) covering s_r = v t_r / 2 steps (eq. R1 integrated:
+    s(t) = v t_r (u^3 - u^4 / 2), u = t / t_r), cruise at v, ramp down (the mirror). When 2 s_r > T the ramps
+    meet (no cruise): v = sqrt(T alpha / 1.5). s' and s'' are 0 at both ends, the jerk within 6 v / t_r^2."""
+    t_r = RAMP_PEAK * speed / alpha
+    s_r = 0.5 * speed * t_r
+    if 2 * s_r > T:
+        speed = np.sqrt(T * alpha / RAMP_PEAK)
+        t_r = RAMP_PEAK * speed / alpha
+        s_r = 0.5 * T
+    t_c = (T - 2 * s_r) / speed
+    s = np.arange(T + 1, dtype=float)
+    rem = np.minimum(s, T - s)                      # steps from the nearer end
+    up = rem < s_r
+    u = _invert_ramp(np.where(up, rem, 0.0) / (speed * t_r))
+    sd = np.where(up, speed * (3 * u ** 2 - 2 * u ** 3), speed)
+    sdd = np.where(up, speed / t_r * (6 * u - 6 * u ** 2), 0.0)
+    t_near = np.where(up, u * t_r, t_r + (rem - s_r) / speed)   # time from the nearer end
+    first = s <= T - s
+    total = 2 * t_r + t_c
+    t = np.where(first, t_near, total - t_near)
+    sdd = np.where(first, sdd, -sdd)
+    t[0], t[-1] = 0.0, total
+    return t, sd, sdd
+
+
+def _invert_ramp(y):
+    """u in [0, 1] with u^3 - u^4 / 2 = y for y in [0, 1/2] (monotone in u): Newton from u = y^(1/3) (>= the root)."""
+    y = np.clip(np.asarray(y, float), 0.0, 0.5)
+    u = np.cbrt(y)
+    for _ in range(40):
+        f = u ** 3 - 0.5 * u ** 4 - y
+        df = 3 * u ** 2 - 2 * u ** 3
+        step = np.where(df > 1e-300, f / np.maximum(df, 1e-300), 0.0)
+        u = np.clip(u - step, 0.0, 1.0)
+        if np.all(np.abs(step) < 1e-14):
+            break
+    return u
+
+
+def _retime(X, h, acceleration_limit, velocity_limit, margin, alpha=None, profile=None):
     X = np.asarray(X, float)
     T = len(X) - 1
     if T < 1:
@@ -138,33 +196,10 @@ def _retime(X, h, acceleration_limit, velocity_limit, margin, alpha=None):
             alpha = float(np.min(np.where(peak > 0, a_max / np.maximum(peak, 1e-300), np.inf)))
     if not np.isfinite(alpha):          # nothing moves
         return np.arange(T + 1) * h, np.zeros_like(X), np.zeros_like(X)
-    # trapezoidal (or triangular) profile of s over [0, T]
-    t_r = speed / alpha
-    s_r = 0.5 * alpha * t_r ** 2
-    if 2 * s_r > T:                     # triangular: never reaches cruise speed
-        s_r = 0.5 * T
-        t_r = np.sqrt(2 * s_r / alpha)
-        speed = alpha * t_r
-    t_c = (T - 2 * s_r) / speed
-    s = np.arange(T + 1, dtype=float)
-    t = np.empty(T + 1)
-    sd = np.empty(T + 1)
-    sdd = np.zeros(T + 1)
-    up, down = s <= s_r, s >= T - s_r
-    t[up] = np.sqrt(2 * s[up] / alpha)
-    sd[up] = alpha * t[up]
-    sdd[up] = alpha
-    mid = ~up & ~down
-    t[mid] = t_r + (s[mid] - s_r) / speed
-    sd[mid] = speed
-    rem = T - s[down]
-    t[down] = 2 * t_r + t_c - np.sqrt(2 * rem / alpha)
-    sd[down] = np.sqrt(2 * alpha * rem)
-    sdd[down] = -alpha
-    sdd[0], sdd[-1] = alpha, -alpha
+    t, sd, sdd = (profile or ramp_profile)(T, speed, alpha)
     V = dq * sd[:, None]
     A = ddq * (sd ** 2)[:, None] + dq * sdd[:, None]
-    V[0] = V[-1] = 0.0
+    V[0] = V[-1] = A[0] = A[-1] = 0.0   # rest with zero acceleration at both ends (s' = s'' = 0 there)
     return t, V, A
 
 
@@ -221,7 +256,7 @@ def _tracking_ramp(X, h, a_lim, v_lim, margin, iterations=20):
     for _ in range(iterations):           # a slower ramp is longer: it meets more of the cruise's curvature
         if not np.isfinite(alpha) or alpha <= 0.0:
             return None
-        s_r = min(0.5 * speed ** 2 / alpha, 0.5 * T) + 1.0     # the ramps' extent in steps (one spare)
+        s_r = min(0.5 * RAMP_PEAK * speed ** 2 / alpha, 0.5 * T) + 1.0     # the ramps' extent in steps (one spare)
         new = float(np.min(per[(s <= s_r) | (s >= T - s_r)]))
         if new >= alpha * (1 - 1e-9):
             return alpha

@@ -1,5 +1,6 @@
-"""agsim_aico.timing.retime against closed forms: a trapezoid in the path parameter, rest at both ends,
-and the quintic splines between the points within the acceleration limits."""
+"""agsim_aico.timing.retime against closed forms: a C2 ramp of the path parameter (smoothstep velocity,
+eq. R1), rest with zero acceleration at both ends, and the quintic splines between the points within the
+acceleration limits."""
 import numpy as np
 
 from agsim_aico.timing import retime, spline_peaks
@@ -10,10 +11,15 @@ def test_straight_line_is_the_trapezoid_closed_form():
     X = np.linspace(0.0, 1.0, T + 1)[:, None] * np.array([[1.0, 0.5]])   # 1 m in 10 s: 0.1 m/s cruise
     a_max = np.array([1.0, 1.0])
     t, V, A = retime(X, h, a_max, margin=0.5)
-    # ramp at alpha = 0.5 a_max / |dq/ds| (0.01 m per step): alpha = 50 steps/s^2, t_r = (1/h)/alpha = 0.2 s
-    assert np.isclose(t[-1], T * h + 0.2, atol=1e-9)
+    # ramp at alpha = 0.5 a_max / |dq/ds| (0.01 m per step): alpha = 50 steps/s^2, t_r = 1.5 (1/h)/alpha = 0.3 s,
+    # covering v t_r / 2 = 1.5 steps: the plan is t_r longer than the cruise clock
+    assert np.isclose(t[-1], T * h + 0.3, atol=1e-9)
     assert np.all(np.diff(t) > 0)
-    assert np.allclose(V[0], 0) and np.allclose(V[-1], 0)
+    assert np.allclose(V[[0, -1]], 0) and np.allclose(A[[0, -1]], 0)
+    # waypoint 1 (s = 1) lies inside the ramp: s(t1) = v t_r (u^3 - u^4 / 2) = 1, u = t1 / t_r
+    u = t[1] / 0.3
+    assert np.isclose(10.0 * 0.3 * (u ** 3 - u ** 4 / 2), 1.0, atol=1e-9)
+    assert np.allclose(V[1], 0.01 * 10.0 * (3 * u ** 2 - 2 * u ** 3) * np.array([1.0, 0.5]))
     mid = len(t) // 2
     assert np.allclose(V[mid], [0.1, 0.05]) and np.allclose(A[mid], 0.0, atol=1e-9)
     _, apk = spline_peaks(t, X, V, A)
@@ -65,9 +71,12 @@ def test_limit_riding_plan_splines_stay_within_position_limits():
     X = np.stack([np.minimum(1.0, 2.0 * s), 0.3 * s], axis=1)       # joint 0 reaches 1.0 at s = 0.5, stays
     lo, hi = np.array([-1.0, -1.0]), np.array([1.0, 1.0])
     a_max, v_max = np.array([2.0, 2.0]), np.array([1.0, 1.0])
-    t0, V0, A0 = retime(X, h, a_max, v_max)
+    from agsim_aico.timing import _retime
+    t0, V0, A0 = _retime(X, h, a_max, v_max, 0.9)           # the ramp alone, before hold_within
     ts = sampling.dense_grid(t0, 0.002)
     assert sampling.interpolate(t0, X, V0, A0, ts)[:, 0].max() > hi[0] + 1e-6   # the overshoot this prevents
+    t1, V1, A1 = retime(X, h, a_max, v_max)                 # no limits given: within the waypoints' own range
+    assert sampling.interpolate(t1, X, V1, A1, sampling.dense_grid(t1, 0.002))[:, 0].max() <= X[:, 0].max() + 1e-12
     t, V, A = retime(X, h, a_max, v_max, lower=lo, upper=hi)
     Q = sampling.interpolate(t, X, V, A, sampling.dense_grid(t, 0.002))
     assert Q[:, 0].max() <= hi[0] + 1e-12 and Q.min() >= lo.min()
@@ -84,3 +93,36 @@ def test_tight_limits_are_met_by_time_scaling():
     t, V, A = retime(X, h, a_max, v_max)
     vpk, apk = spline_peaks(t, X, V, A)
     assert np.all(vpk <= v_max) and np.all(apk <= a_max)
+
+
+def test_ramp_profile_is_c2_with_bounded_jerk():
+    """s' and s'' from ramp_profile against finite differences of its own t(s), zero at both ends; the peak s''
+    is alpha and the jerk is within 6 v / t_r^2 (eq. R1)."""
+    from agsim_aico.timing import ramp_profile
+    T, v, alpha = 1000, 10.0, 0.5          # a ramp over 150 steps: finite differences resolve it
+    t, sd, sdd = ramp_profile(T, v, alpha)
+    assert sd[0] == sd[-1] == 0 and sdd[0] == sdd[-1] == 0
+    s = np.arange(T + 1.0)
+    assert np.max(np.abs(np.gradient(s, t)[2:-2] - sd[2:-2])) < 1e-2 * v
+    assert np.max(np.abs(np.gradient(sd, t)[2:-2] - sdd[2:-2])) < 3e-2 * alpha
+    assert sdd.max() <= alpha * (1 + 1e-12) and sdd.max() > 0.99 * alpha
+    t_r = 1.5 * v / alpha
+    jerk = np.diff(sdd) / np.diff(t)
+    assert np.max(np.abs(jerk)) <= 6 * v / t_r ** 2 * (1 + 1e-9)
+    assert np.isclose(t[-1], T / v + t_r)
+    tt, sdt, _ = ramp_profile(4, v, alpha)          # ramps meet: v = sqrt(T alpha / 1.5)
+    assert np.isclose(sdt.max(), np.sqrt(4 * alpha / 1.5)) and np.isclose(tt[-1], 2 * 1.5 * sdt.max() / alpha)
+
+
+def test_first_segment_from_rest_is_the_plans_own():
+    """The controller joins a plan onto the robot's state at rest (zero acceleration): with A[0] = 0 that segment
+    is the plan's own first spline, so the validator's verdict from the start equals the one from the plan."""
+    from agsim_sim.validate import sampling
+    h, T = 0.1, 50
+    s = np.linspace(0.0, 1.0, T + 1)
+    X = np.stack([1.5 * s, 0.3 * np.sin(np.pi * s)], axis=1)
+    t, V, A = retime(X, h, np.ones(2), np.ones(2))
+    ts = sampling.dense_grid(t, 0.001)
+    own = sampling.interpolate(t, X, V, A, ts)
+    executed = sampling.as_executed(t, X, V, A, start=X[0]).sample_many(ts)[0]
+    np.testing.assert_allclose(executed, own, atol=1e-12)

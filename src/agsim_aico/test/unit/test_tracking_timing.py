@@ -58,16 +58,16 @@ def test_forward_differences_fail_and_the_timed_plan_passes(plan):
 
 def test_the_reference_clock_is_kept_in_the_cruise(plan):
     """Between the ramps the plan advances one waypoint per h (the reference's rate), behind it by a
-    constant lag: half the ramp time 1 / (h alpha)."""
+    constant lag: half the ramp time 1.5 / (h alpha)."""
     name, ref, X = plan
     h = d.ARM_H
     t, V, A = timing.time_tracking(ROBOT, X, h)
     steps = np.diff(t)
     on_clock = np.isclose(steps, h, rtol=1e-6)
-    assert on_clock.mean() >= 0.6, (name, on_clock.mean())
+    assert on_clock.mean() >= 0.5, (name, on_clock.mean())     # the C2 ramps cover 1.5x the trapezoid's steps
     lag = timing.reference_lag(t, h)
     cruise = lag[1:][on_clock]
-    assert np.ptp(cruise) < 1e-6 and 0.0 < cruise[0] < 0.15 * t[-1], (name, cruise[0])
+    assert np.ptp(cruise) < 1e-6 and 0.0 < cruise[0] < 0.2 * t[-1], (name, cruise[0])
     # the total is the reference's duration plus twice the lag (both ramps)
     assert t[-1] == pytest.approx(h * (len(X) - 1) + 2 * cruise[0], rel=1e-6)
 

@@ -8,6 +8,8 @@ import numpy as np
 
 PASS, FAIL, INVALID = "PASS", "FAIL", "INVALID"
 EXIT_CODES = {PASS: 0, FAIL: 1, INVALID: 2}
+#: where a plan is judged from (Report.plan["start"]["from"])
+START_GIVEN, START_FIRST_POINT = "current state", "first point"
 
 
 @dataclass
@@ -72,13 +74,29 @@ class Report:
         self.reasons.append(reason)
         self.verdict = FAIL if self.verdict != INVALID else INVALID
 
+    def set_start(self, start, first_point):
+        """Record where the plan is judged from: ``start`` (the robot's current state, the controller joins
+        the plan onto it from rest) or, when None, the plan's first point (said in a note)."""
+        given = start is not None
+        q = start if given else first_point
+        self.plan["start"] = {"from": START_GIVEN if given else START_FIRST_POINT,
+                              "positions": None if q is None else [float(x) for x in np.ravel(q)]}
+        if not given:
+            self.notes.append("start: no current state given; judged from the plan's first point (at rest)")
+
+    @property
+    def start_from(self):
+        """START_GIVEN, START_FIRST_POINT or None (the plan was not read)."""
+        return (self.plan.get("start") or {}).get("from")
+
     def finish(self):
         if self.verdict != INVALID:
             self.verdict = FAIL if self.reasons else PASS
         return self
 
     def summary(self):
-        lines = [f"{self.verdict}: {self.plan.get('source', '<plan>')}"]
+        lines = [f"{self.verdict}: {self.plan.get('source', '<plan>')}"
+                 + (f" (from the {self.start_from})" if self.start_from else "")]
         lines += [f"  - {r}" for r in self.reasons]
         return "\n".join(lines)
 

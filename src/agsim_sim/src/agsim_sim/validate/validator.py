@@ -224,6 +224,7 @@ def _validate_plan(plan, model=None, options=None, **kw):
     start = None if opt.start is None else np.asarray(opt.start, dtype=float).ravel()
     if start is not None and (start.shape != (model.n,) or not np.all(np.isfinite(start))):
         raise ValueError(f"start must be {model.n} finite joint positions")
+    rep.set_start(start, P[0] if plan.n_points else None)
     if start is not None and times[0] <= 1e-9:
         d = np.abs(P[0] - start)
         if (d > opt.start_tolerance).any():
