@@ -69,6 +69,7 @@ def main(argv=None):
     bench_compiled.main(robot, runs=a.runs)
     if a.goals > 0:
         population(robot, a.goals, execute=not a.no_execute)
+    __import__("agsim_aico.bench_timing").bench_timing.main(robot, a.goals)   # timing and the one verdict (issue 19)
     # ---- disturbances (agsim_aico.bench_disturbance; wt/dist) ----
     from agsim_aico import bench_disturbance
     bench_disturbance.main([])
