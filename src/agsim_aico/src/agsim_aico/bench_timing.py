@@ -205,8 +205,9 @@ def population_verdicts(robot, count=100, out=print):
                 plans.append((p.positions, _h(p), q0))
         out(f"| {label} | {count} | {reached}/{count} | {new}/{reached} | {old}/{reached} |")
         total = [total[0] + count, total[1] + reached, total[2] + new, total[3] + old]
-    out(f"| all | {total[0]} | {total[1]}/{total[0]} | {total[2]}/{total[1]} ({100 * total[2] / max(total[1], 1):.0f} %;"
-        f" target 100 %) | {total[3]}/{total[1]} |")
+    pct = 100 * total[2] / max(total[1], 1)
+    out(f"| all | {total[0]} | {total[1]}/{total[0]} | {total[2]}/{total[1]} ({pct:.0f} %; target 100 %) | "
+        f"{total[3]}/{total[1]} |")
     return plans
 
 
@@ -230,7 +231,7 @@ def end_to_end(robot, count=40, out=print):
     tot, solve, rt, ver = [], [], [], []
     for g in goals:
         w = time.perf_counter()
-        p = plan_reach(robot, g, q0=q0)
+        plan_reach(robot, g, q0=q0)
         tot.append(time.perf_counter() - w)
         prob = arm.reach(robot, g, q0=q0)
         w = time.perf_counter()

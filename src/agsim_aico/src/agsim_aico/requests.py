@@ -104,5 +104,5 @@ def validate_static(robot, times, X, V, A, start, obstacles=(), clearance=0.0):
 
 
 def verdict_line(rep):
-    """'validator PASS' / 'validator FAIL [check, ...]': the verdict and the set of failed checks, as the node says it."""
+    """'validator PASS' / 'validator FAIL [check, ...]': the verdict and its failed checks, as the node says it."""
     return f"validator {rep.verdict}" + (f" [{', '.join(rep.failed_checks)}]" if rep.failed_checks else "")
