@@ -27,7 +27,7 @@ install(TARGETS ${PROJECT_NAME}_core LIBRARY DESTINATION ${CATKIN_PACKAGE_PYTHON
 
 catkin_install_python(PROGRAMS scripts/aico_node scripts/experiments scripts/bench scripts/receding_node
   test/test_receding_node test/test_aico_node
-  test/test_aico_execute
+  test/test_aico_execute test/test_one_verdict_node
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 install(DIRECTORY launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
@@ -38,4 +38,5 @@ if(CATKIN_ENABLE_TESTING)
   # receding horizon under a push (agsim_aico.receding_node)
   add_rostest(test/receding.test)
   add_rostest(test/aico_execute.test)
+  add_rostest(test/one_verdict.test)
 endif()

@@ -27,6 +27,8 @@
   <exec_depend>python3-pykdl</exec_depend>
   <exec_depend>rospy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
+  <test_depend>agsim_planning</test_depend>
+  <test_depend>shape_msgs</test_depend>
   <test_depend>rostest</test_depend>
   <test_depend>python3-pytest</test_depend>
 </package>

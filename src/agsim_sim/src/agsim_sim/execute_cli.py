@@ -122,6 +122,8 @@ def plan_and_go_main(argv=None):
     ap.add_argument("--planning-time", type=float, default=5.0, metavar="S")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--ns", default="/agsim_planner", help="the planner node's namespace")
+    ap.add_argument("--no-validate", action="store_true", help="execute without the validator's verdict "
+                    "(default: /sim/validate_trajectory judges the plan from the current state; FAIL is not executed)")
     _common(ap)
     a = ap.parse_args(argv)
     if not _ros_up("agsim_plan_and_go"):
@@ -146,4 +148,30 @@ def plan_and_go_main(argv=None):
         return 1
     if not a.quiet:
         print(f"plan_and_go: planned in {res.planning_time:.3f} s ({res.message})", flush=True)
-    return _run(a, "plan_and_go", res.trajectory, {"planning_time": res.planning_time, "plan_message": res.message})
+    extra = {"planning_time": res.planning_time, "plan_message": res.message}
+    if not a.no_validate:
+        verdict, reasons, start = validate_before_going(res.trajectory)
+        extra["validator"] = {"verdict": verdict, "reasons": reasons, "start": start}
+        print(f"plan_and_go: validator {verdict} (from the {start})" + "".join(f"\n  - {r}" for r in reasons),
+              flush=True)
+        if verdict != "PASS":
+            print("plan_and_go: not executed: the validator failed the plan (--no-validate executes it anyway)")
+            return 1
+    return _run(a, "plan_and_go", res.trajectory, extra)
+
+
+def validate_before_going(trajectory, service="/sim/validate_trajectory", timeout=2.0):
+    """The one judge's static verdict of a plan before it is executed: the simulator's /sim/validate_trajectory
+    (agsim_sim.validate, from the simulator's current state) when it is offered, else agsim_sim.validate in this
+    process from the plan's first point (the report says so). Returns (verdict, reasons, start)."""
+    import rospy
+    try:
+        rospy.wait_for_service(service, timeout=timeout)
+        from agsim_msgs.srv import ValidateTrajectory
+        r = rospy.ServiceProxy(service, ValidateTrajectory)(trajectory=trajectory, dynamic=False)
+        start = (json.loads(r.report_json).get("plan", {}).get("start") or {}).get("from", "?")
+        return r.verdict, list(r.reasons), start
+    except (rospy.ROSException, rospy.ServiceException, ValueError):
+        from agsim_sim.validate import validate_msg
+        rep = validate_msg(trajectory, dynamic=False)
+        return rep.verdict, list(rep.reasons), rep.start_from
