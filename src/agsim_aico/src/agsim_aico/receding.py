@@ -34,6 +34,7 @@ from agsim_aico import arm
 from agsim_aico.control import feedback_law
 from agsim_aico.defaults import ARM_OPTIONS as OPTIONS   # the production solver defaults
 from agsim_aico.solver import AICO
+from agsim_aico.timing import clock_warp
 
 
 @dataclass
@@ -51,10 +52,11 @@ class Cycle:
 
 @dataclass
 class Plan:
-    """Absolute times (s) and joint arrays of a plan (points after its start)."""
+    """Absolute times (s, the plan's clock) and joint arrays of a plan (points after its start)."""
     times: np.ndarray
     positions: np.ndarray
     velocities: np.ndarray
+    accelerations: np.ndarray = None
 
 
 #: a warm cycle (from the shifted last plan) makes ``sweeps`` AICO sweeps (default 1), as a real-time
@@ -157,11 +159,12 @@ class RecedingHorizon:
             opts = {**opts, "time_budget": self.budget * self.deadline}
         res = AICO(prob, **opts).solve(init)
         dt = time.perf_counter() - w
-        X = res.trajectory
+        X = np.clip(res.trajectory, r.lower, r.upper)    # commands within the joint limits
         pred = float(np.linalg.norm(np.asarray(r.fk(X[-1])) - goal))
         V = np.gradient(X, self.h, axis=0)
-        V[-1] = 0.0
-        plan = Plan(t + self.h * np.arange(1, T + 1), X[1:], V[1:])
+        A = np.gradient(V, self.h, axis=0) if len(X) > 2 else np.zeros_like(V)
+        V[-1] = A[-1] = 0.0
+        plan = Plan(t + self.h * np.arange(1, T + 1), X[1:], V[1:], A[1:])
         ct = time.perf_counter() - w0
         missed = ct > self.deadline
         c = Cycle(t, T, dt, res.sweeps, pred, corr, missed, res.converged, ct)
@@ -195,20 +198,21 @@ class Run:
     contacts: int = 0
     cycles: dict = field(default_factory=dict)
     reference: tuple = ()        # (t, q_des, qd_des): what the controller was commanded, as recorded
+    reference_acc: np.ndarray = None   # qdd_des at the same times
     validation: dict = field(default_factory=dict)   # validate_run's verdict of that reference
     reference_deviation: float = float("nan")   # m, max |fk(q_des) - nominal EE|: the commanded path's own change
 
 
-def _send(sim, times, positions, velocities, stamp):
+def _send(sim, times, positions, velocities, stamp, accelerations=None):
     from agsim_sim.trajectory import JointTrajectory
     traj = JointTrajectory.from_arrays(sim.joint_names, np.asarray(times) - stamp, positions, velocities,
-                                       stamp=stamp)
+                                       accelerations, stamp=stamp)
     sim.controller.command(traj, sim.t, sim.q)
 
 
 def _record(sim, log):
     c = sim.controller
-    log.append((sim.t, sim.ee_position(), c.q_des.copy(), c.qd_des.copy()))
+    log.append((sim.t, sim.ee_position(), c.q_des.copy(), c.qd_des.copy(), c.qdd_des.copy()))
 
 
 def _finish(name, sim, log, goal, nominal=None, cycles=None):
@@ -224,26 +228,42 @@ def _finish(name, sim, log, goal, nominal=None, cycles=None):
         rdev = float(np.max(np.linalg.norm(cmd - ref, axis=1)))
     ref = (t, Q, np.array([x[3] for x in log]))
     return Run(name, t, ee, float(np.linalg.norm(ee[-1] - goal)), dev, sim.new_contacts, cycles or {}, ref,
-               reference_deviation=rdev)
+               np.array([x[4] for x in log]), reference_deviation=rdev)
 
 
-def validate_run(robot, run, q0, wrenches=(), water=None, every=0.05):
+#: the validator's LIMIT checks (a commanded reference must pass them) and its tolerance checks (the dynamic
+#: check's controller tolerances, tracking, contacts, saturation: a disturbance may break them)
+LIMIT_CHECKS = ("finite", "timing", "position", "velocity", "acceleration", "torque", "collision", "workspace")
+
+
+def validate_run(robot, run, q0, wrenches=(), water=None, every=0.01):
     """``rosrun agsim_sim validate``'s verdict (static checks, then the dynamic check under the same
     disturbance: ``wrenches`` a list of agsim_sim.validate.disturbance.WrenchSpec, ``water`` WaterParams)
-    of the reference the controller was commanded in ``run`` (sampled every ``every`` s, with velocities),
-    from ``q0``: {verdict, static, failed_checks, reason}. Sets ``run.validation``."""
+    of the reference the controller was commanded in ``run`` (its desired positions, velocities and
+    accelerations sampled every ``every`` s: the validator's quintic through them is the reference), from
+    ``q0``: {verdict, static, failed_checks, limit_checks, tolerance_checks, reason}. ``static``/``limit_checks``:
+    the LIMIT_CHECKS that failed (a ramped reference passes them all); ``tolerance_checks``: the dynamic
+    check's (a disturbance may break them). Sets ``run.validation``."""
     from agsim_sim.validate import validate_arrays
     from agsim_sim.validate.validator import Options
     t, Q, V = run.reference
+    A = run.reference_acc
     keep = np.unique(np.concatenate([np.searchsorted(t, np.arange(t[0], t[-1], every) - 1e-9), [len(t) - 1]]))
-    t, Q, V = t[keep] - t[0], Q[keep], V[keep]
+    t, Q, V = t[keep] - t[0], Q[keep].copy(), V[keep].copy()
+    A = None if A is None else A[keep].copy()
     Q[0], V[0] = q0, 0.0
-    rep = validate_arrays(robot.joint_names, t, Q, V, model=robot,
+    if A is not None:
+        A[0] = 0.0
+    rep = validate_arrays(robot.joint_names, t, Q, V, A, model=robot,
                           options=Options(dynamic="always", start=q0, disturbance=list(wrenches),
                                           water=water if water is not None else False))
-    static = [c for c in rep.failed_checks if c not in ("controller", "tracking", "contact", "saturation")]
-    run.validation = {"verdict": rep.verdict, "static": "FAIL" if static else "PASS",
-                      "failed_checks": rep.failed_checks, "reason": rep.reasons[0] if rep.reasons else ""}
+    limits = [c for c in rep.failed_checks if c in LIMIT_CHECKS]
+    tol = [c for c in rep.failed_checks if c not in LIMIT_CHECKS]
+    first = {v.check: v.message for v in reversed(rep.violations)}
+    run.validation = {"verdict": rep.verdict, "static": "FAIL" if limits else "PASS",
+                      "failed_checks": rep.failed_checks, "limit_checks": limits, "tolerance_checks": tol,
+                      "reason": rep.reasons[0] if rep.reasons else "",
+                      "tolerance_reasons": [first[c] for c in tol if c in first]}
     return run.validation
 
 
@@ -253,14 +273,21 @@ def nominal_plan(robot, goal, goal_time=10.0, h=0.1, q0=None, **options):
     return prob, AICO(prob, **{**OPTIONS, **options}).solve()
 
 
-def open_loop(sim, prob, res, t_end, disturb=None, record_dt=0.05):
-    """Send the plan once at t = 0 and execute blind; ``disturb(sim)`` is called once at the start."""
+def open_loop(sim, prob, res, t_end, disturb=None, record_dt=0.01, warp=None):
+    """Send the plan once at t = 0 and execute blind; ``disturb(sim)`` is called once at the start.
+    ``warp`` (timing.ClockWarp): the plan's points on the ramped clock (from and to rest, zero acceleration);
+    None: on t = k h with finite-difference velocities (the first landing: a velocity step at t = 0)."""
     h = prob.model.h
     X = res.trajectory
-    V = np.gradient(X, h, axis=0)
-    V[-1] = 0.0
     t0 = sim.t
-    _send(sim, t0 + h * np.arange(len(X)), X, V, t0)
+    if warp is None:
+        V = np.gradient(X, h, axis=0)
+        V[-1] = 0.0
+        _send(sim, t0 + h * np.arange(len(X)), X, V, t0)
+    else:
+        t, V, A = warp.timed(h * np.arange(len(X)), X, h)
+        V[-1] = A[-1] = 0.0
+        _send(sim, t0 + t, X, V, t0, A)
     return _execute(sim, t_end, disturb, record_dt, lambda: None)
 
 
@@ -284,20 +311,39 @@ def _execute(sim, t_end, disturb, record_dt, every, period=None, after=None):
     return log
 
 
-def closed_loop(sim, rh, t_end, disturb=None, record_dt=0.01):
+def closed_loop(sim, rh, t_end, disturb=None, record_dt=0.01, warp=None):
     """Run ``rh`` (RecedingHorizon) against ``sim``: each cycle plans from the measured state and sends the
     plan to the controller (replacing the running one from its start time). ``rh.start`` "reference": the
     plan starts at the controller's desired position at the cycle's time ("estimate": at q + estimate, which jumps
     by the unfiltered part of the tracking error every cycle: 28.7 mm deviation from the nominal without
     a push, against 16.6 mm). The simulation waits for the solve (a missed deadline keeps the last
     plan, as a live node would)."""
-    period = 1.0 / rh.rate
-    state = {"last": sim.t}
+    period = 1.0 / rh.rate if warp is None else record_dt
+    state = {"last": sim.t, "k": 0}
+    t0 = sim.t
 
     def cycle():
-        _, plan = rh.plan(sim.t, sim.q, sim.controller.desired(sim.t)[0] if rh.start == "reference" else None)
-        if plan is not None:
+        theta, at = sim.t, sim.t
+        if warp is not None:    # a cycle at each step h of the plan's clock, from the reference at that step
+            k = int(np.floor(float(warp.clock(sim.t - t0)[0]) / rh.h + 1e-6))
+            if k < state["k"]:
+                return
+            state["k"], theta = k + 1, t0 + k * rh.h
+            at = t0 + float(warp.real_time(k * rh.h))      # <= sim.t by less than record_dt
+        _, plan = rh.plan(theta, sim.q, sim.controller.desired(at)[0] if rh.start == "reference" else None)
+        if plan is None:
+            return
+        if warp is None:
             _send(sim, plan.times, plan.positions, plan.velocities, sim.t)
+            return
+        t = warp.real_time(plan.times - t0)
+        _, w, wd = warp.clock(t)
+        V = plan.velocities * w[:, None]
+        A = plan.accelerations * (w ** 2)[:, None] + plan.velocities * wd[:, None]
+        p0, v0, a0 = sim.controller.desired(sim.t)      # the bridge from the running reference is a segment too
+        tt = np.concatenate([[min(sim.t - t0, float(t[0]) - 1e-6)], t])
+        Vw, Aw = warp.within(tt, np.vstack([p0, plan.positions]), np.vstack([v0, V]), np.vstack([a0, A]))
+        _send(sim, t0 + t, plan.positions, Vw[1:], sim.t, Aw[1:])
 
     def observe():
         rh.observe(sim.controller.error, sim.t - state["last"])
@@ -305,7 +351,7 @@ def closed_loop(sim, rh, t_end, disturb=None, record_dt=0.01):
     return _execute(sim, t_end, disturb, record_dt, cycle, period, observe)
 
 
-def feedback_law_loop(sim, prob, res, t_end, disturb=None, record_dt=0.01, command="reference"):
+def feedback_law_loop(sim, prob, res, t_end, disturb=None, record_dt=0.01, command="reference", warp=None):
     """Constrained AICO's u_t = o_t + O_t x_t (agsim_aico.control) closed loop in the simulator, every h s.
 
     The law's model is the planner's, x_{t+1} = x_t + h u_t with x the arm's configuration (its tasks are
@@ -325,7 +371,9 @@ def feedback_law_loop(sim, prob, res, t_end, disturb=None, record_dt=0.01, comma
     and r to the joint limits; after T the last reference holds (the law has no terms past T).
     Limits: the law tracks the nominal plan, so it inherits the plan's own terminal error (case (c)'s
     thesis-weight plan ends 12 mm from its goal), and it does not answer what changes after T.
-    ``command="measured"``: the first landing's form, a lone waypoint q + h u (the bench's baseline)."""
+    ``command="measured"``: the first landing's form, a lone waypoint q + h u (the bench's baseline).
+    ``warp`` (timing.ClockWarp): step i runs at the ramped clock's t(i h), its points timed on it (from and to
+    rest, zero acceleration); None: every h s with finite-difference velocities."""
     law = feedback_law(prob, res)
     m = prob.model
     h, T = m.h, len(law.o)
@@ -335,7 +383,7 @@ def feedback_law_loop(sim, prob, res, t_end, disturb=None, record_dt=0.01, comma
 
     def every():
         i = k["t"]
-        if i >= T:
+        if i >= T or (warp is not None and sim.t - t0 < float(warp.real_time(h * i)) - 1e-9):
             return
         u = law(i, sim.q)
         if command == "measured":
@@ -344,11 +392,16 @@ def feedback_law_loop(sim, prob, res, t_end, disturb=None, record_dt=0.01, comma
             return
         r1 = m.clamp(k["r"] + h * u)
         P = m.clamp(np.vstack([k["r"], r1, X[i + 2:] + (r1 - X[i + 1])]))
-        V = np.gradient(P, h, axis=0)
-        V[-1] = 0.0
-        _send(sim, t0 + h * np.arange(i + 1, T + 1), P[1:], V[1:], sim.t)
+        if warp is None:
+            V = np.gradient(P, h, axis=0)
+            V[-1] = 0.0
+            _send(sim, t0 + h * np.arange(i + 1, T + 1), P[1:], V[1:], sim.t)
+        else:
+            t, V, A = warp.timed(h * np.arange(i, T + 1), P, h)
+            V[-1] = A[-1] = 0.0
+            _send(sim, t0 + t[1:], P[1:], V[1:], sim.t, A[1:])
         k["t"], k["r"] = i + 1, r1
-    return _execute(sim, t_end, disturb, record_dt, every, period=h)
+    return _execute(sim, t_end, disturb, record_dt, every, period=h if warp is None else record_dt)
 
 
 # ---------------------------------------------------------------------------------------------- scenario
@@ -385,20 +438,27 @@ def push_spec(force, start=PUSH_START, duration=-1.0, link="xystagelink_t"):
 
 
 def compare(robot, force, duration=-1.0, goal=None, goal_time=10.0, settle=2.0, columns=("open", "law", "rh"),
-            backend="auto", nominal=None, water=None, validate=False, seed=True, law="reference", **rh_options):
+            backend="auto", nominal=None, water=None, validate=False, seed=True, law="reference", ramp=True,
+            **rh_options):
     """Experiment 1 under a push (``force`` N on the tool from t = 3 s for ``duration``; None: no push):
     Run per column (open loop, feedback law, receding horizon), each from the thesis start in a fresh
     Simulator; ``water``: agsim_sim.water.WaterParams for the simulator (None: water.yaml, off by default);
     ``validate``: judge each column's commanded reference with the validator (``validate_run``);
     ``seed``: the receding horizon's first cycle warm starts from the open-loop plan (``RecedingHorizon.seed``);
-    ``law``: feedback_law_loop's ``command``; ``rh_options``: RecedingHorizon's."""
+    ``law``: feedback_law_loop's ``command``; ``ramp``: every column's references on the nominal's ramped clock
+    (timing.clock_warp: from and to rest with zero acceleration, so the commanded references pass the validator's
+    limit checks; the runs last the ramps' lag longer); False: the first landing's t = k h; ``rh_options``:
+    RecedingHorizon's."""
     from agsim_sim.sim import Simulator
     goal = np.asarray(robot.config.goal_position if goal is None else goal, float)
     q0 = robot.config.named_states["thesis_start"]
     prob, res = nominal or nominal_plan(robot, goal, goal_time, backend=backend)
-    t_end = goal_time + settle
     X = res.trajectory
-    nom = (prob.model.h * np.arange(len(X)), np.array([robot.fk(x) for x in X]))
+    h = prob.model.h
+    warp = clock_warp(robot, X, h) if ramp else None
+    t_end = (goal_time if warp is None else warp.t_end) + settle
+    knots = h * np.arange(len(X))
+    nom = (knots if warp is None else warp.real_time(knots), np.array([robot.fk(x) for x in X]))
     out = {}
     for name in columns:
         sim = Simulator(model=robot, **({} if water is None else {"water": water}))
@@ -407,14 +467,14 @@ def compare(robot, force, duration=-1.0, goal=None, goal_time=10.0, settle=2.0, 
             disturb = None if force is None else push(force, duration=duration)
             cycles = {}
             if name == "open":
-                log = open_loop(sim, prob, res, t_end, disturb)
+                log = open_loop(sim, prob, res, t_end, disturb, warp=warp)
             elif name == "law":
-                log = feedback_law_loop(sim, prob, res, t_end, disturb, command=law)
+                log = feedback_law_loop(sim, prob, res, t_end, disturb, command=law, warp=warp)
             else:
                 rh = RecedingHorizon(robot, goal, goal_time, h=prob.model.h, backend=backend, **rh_options)
                 if seed:
                     rh.seed(sim.t, X)
-                log = closed_loop(sim, rh, t_end, disturb)
+                log = closed_loop(sim, rh, t_end, disturb, warp=warp)
                 cycles = rh.report()
             out[name] = _finish(name, sim, log, goal, nom, cycles)
             if validate:

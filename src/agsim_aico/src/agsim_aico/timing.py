@@ -268,3 +268,88 @@ def reference_lag(t, h):
     """Per waypoint k: how far the timed plan ``t`` runs behind the reference's clock k h (s)."""
     t = np.asarray(t, float)
     return t - h * np.arange(len(t))
+
+
+class ClockWarp:
+    """The plan's clock theta (s; AICO's step k at theta = k h) against real time t, for plans that are
+    replaced while they run (the receding horizon, the feedback law): theta(t) ramps with the C2 profile of
+    ``ramp_profile`` (eq. R1) from rest, runs at rate 1 in the cruise and ramps down to ``duration``, so
+    theta' = theta'' = 0 at t = 0 and at the end; past the end theta runs on at rate 1 (the holds that
+    follow). ``alpha``: the peak theta'' (1/s). A point q(theta) is sent at t(theta) with velocity
+    q_theta theta' and acceleration q_thetatheta theta'^2 + q_theta theta'' (``timed``), its splines kept within
+    ``lower``/``upper`` (hold_within) when they are given."""
+
+    def __init__(self, duration, alpha, lower=None, upper=None):
+        self.duration, self.alpha = float(duration), float(alpha)
+        self.lower, self.upper = lower, upper
+        v = 1.0
+        t_r = RAMP_PEAK * v / alpha
+        th_r = 0.5 * v * t_r
+        if 2 * th_r > self.duration:
+            v = np.sqrt(self.duration * alpha / RAMP_PEAK)
+            t_r = RAMP_PEAK * v / alpha
+            th_r = 0.5 * self.duration
+        self.v, self.t_r, self.th_r = v, t_r, th_r
+        self.t_end = 2 * t_r + (self.duration - 2 * th_r) / v
+
+    def _up(self, t):
+        """(theta, theta', theta'') of the ramp up at t in [0, t_r]."""
+        u = np.clip(t / self.t_r, 0.0, 1.0)
+        return (self.v * self.t_r * (u ** 3 - 0.5 * u ** 4), self.v * (3 * u ** 2 - 2 * u ** 3),
+                self.v / self.t_r * (6 * u - 6 * u ** 2))
+
+    def clock(self, t):
+        """(theta, theta', theta'') at real times t."""
+        t = np.asarray(t, float)
+        D, t_r, te = self.duration, self.t_r, self.t_end
+        th, w, wd = self._up(t)
+        cruise = (t > t_r) & (t < te - t_r)
+        th = np.where(cruise, self.th_r + self.v * (t - t_r), th)
+        w = np.where(cruise, self.v, w)
+        wd = np.where(cruise, 0.0, wd)
+        dth, dw, dwd = self._up(te - t)
+        down = (t >= te - t_r) & (t <= te)
+        th, w, wd = np.where(down, D - dth, th), np.where(down, dw, w), np.where(down, -dwd, wd)
+        past = t > te
+        return np.where(past, D + (t - te), th), np.where(past, 1.0, w), np.where(past, 0.0, wd)
+
+    def real_time(self, theta):
+        """t at plan clock theta (the inverse of ``clock``)."""
+        th = np.asarray(theta, float)
+        D, t_r, te, th_r = self.duration, self.t_r, self.t_end, self.th_r
+        up = t_r * _invert_ramp(np.clip(th, 0.0, th_r) / (self.v * t_r))
+        t = np.where(th <= th_r, up, t_r + (th - th_r) / self.v)
+        down = te - t_r * _invert_ramp(np.clip(D - th, 0.0, th_r) / (self.v * t_r))
+        t = np.where(th >= D - th_r, down, t)
+        return np.where(th > D, te + (th - D), t)
+
+    def timed(self, theta, X, h):
+        """Real times, velocities and accelerations of points X (K, n) at the plan clock's theta (a step of h)."""
+        theta = np.asarray(theta, float)
+        X = np.asarray(X, float)
+        if len(X) < 2:
+            return self.real_time(theta), np.zeros_like(X), np.zeros_like(X)
+        Vp = np.gradient(X, h, axis=0)
+        Ap = np.gradient(Vp, h, axis=0) if len(X) > 2 else np.zeros_like(X)
+        t = self.real_time(theta)
+        _, w, wd = self.clock(t)
+        V, A = Vp * w[:, None], Ap * (w ** 2)[:, None] + Vp * wd[:, None]
+        return (t,) + self.within(t, X, V, A)
+
+    def within(self, t, X, V, A):
+        """(V, A) with hold_within's zeros where a spline would leave the limits (none given: unchanged)."""
+        if self.lower is None or len(t) < 2:
+            return V, A
+        V, A, _ = hold_within(t, X, V, A, self.lower, self.upper)
+        return V, A
+
+
+def clock_warp(robot, X, h, margin=0.5):
+    """The ClockWarp of a nominal plan X (T+1, n) of step h: its ramps' theta'' peak keeps |dq/dtheta| theta''
+    within ``margin`` of every joint's acceleration limit (the rest is left to the loop's corrections)."""
+    X = np.asarray(X, float)
+    dq = np.abs(np.gradient(X, h, axis=0)).max(axis=0)
+    a = margin * np.asarray(robot.config.max_acceleration(), float)
+    alpha = float(np.min(np.where(dq > 1e-12, a / np.maximum(dq, 1e-300), np.inf)))
+    return ClockWarp(h * (len(X) - 1), alpha if np.isfinite(alpha) else 1e3, np.asarray(robot.lower, float),
+                     np.asarray(robot.upper, float))

@@ -7,6 +7,7 @@ import pytest
 
 from agsim_description import load_model
 from agsim_aico import receding as rc
+from agsim_aico.timing import clock_warp
 
 ROBOT = load_model()
 PUSH = [0.0, 0.0, -20.0]
@@ -115,9 +116,10 @@ def test_without_a_push_the_commanded_path_is_the_nominal():
     rh, op = runs["rh"], runs["open"]
     X = res.trajectory
     t, Q, _ = rh.reference
-    k = np.searchsorted(t, prob.model.h * np.arange(len(X)) - 1e-9)
-    knots = k < len(t)
-    d = [np.linalg.norm(ROBOT.fk(Q[i]) - ROBOT.fk(X[j])) for j, i in enumerate(k) if knots[j]]
+    # the references run on the nominal's ramped clock (timing.clock_warp): its knot k at t(k h)
+    knot_times = clock_warp(ROBOT, X, prob.model.h).real_time(prob.model.h * np.arange(len(X)))
+    Qk = np.stack([np.interp(knot_times, t, Q[:, j]) for j in range(ROBOT.n)], axis=1)   # recorded every 10 ms
+    d = [np.linalg.norm(ROBOT.fk(Qk[j]) - ROBOT.fk(X[j])) for j in range(len(X)) if knot_times[j] <= t[-1]]
     assert max(d) < 1e-3, max(d)
     assert rh.max_deviation <= op.max_deviation + 5e-4, (rh.max_deviation, op.max_deviation)
     assert rh.final_error <= 0.005

@@ -58,6 +58,9 @@ def column_record(run):
     rec = {"final_error_m": float(run.final_error), "max_deviation_m": float(run.max_deviation),
            "contacts": int(run.contacts), "validator": v.get("verdict"), "validator_static": v.get("static"),
            "validator_failed_checks": list(v.get("failed_checks", ())), "validator_reason": v.get("reason", ""),
+           "validator_limit_checks": list(v.get("limit_checks", ())),
+           "validator_tolerance_checks": list(v.get("tolerance_checks", ())),
+           "validator_tolerance_reasons": list(v.get("tolerance_reasons", ())),
            "final_ee": np.asarray(run.ee[-1]).tolist(), "duration_s": float(run.t[-1] - run.t[0])}
     if run.cycles:
         rec["cycles"] = {k: (float(x) if isinstance(x, (float, np.floating)) else x) for k, x in run.cycles.items()}

@@ -195,19 +195,30 @@ def disturbance_rows(cases):
     return rows, checks
 
 
+#: the validator's tolerance checks (its dynamic check: the controller's tolerances, tracking, contacts,
+#: saturation): a disturbance may break them; the limit checks a commanded reference must pass
+TOLERANCE_CHECKS = ("controller", "tracking", "contact", "saturation")
+
+
 def disturbance_table(cases):
     """Experiment 12's table: one row a case and column."""
     header = ["case", "column", "final EE error", "max deviation from the nominal EE path", "contacts",
-              "validator verdict (failed checks)", "cycles (missed)", "solve time median / p95 / max"]
+              "validator verdict", "limit checks failed", "tolerance checks the disturbance breaks", "cycles (missed)",
+              "solve time median / p95 / max"]
     rows = []
     for key in sorted(cases):
         c = cases[key]
         for k, col in c.get("columns", {}).items():
             cy = col.get("cycles") or {}
-            failed = ", ".join(col.get("validator_failed_checks") or [])
+            failed = col.get("validator_failed_checks") or []
+            limits = col.get("validator_limit_checks")
+            tol = col.get("validator_tolerance_checks")
+            if limits is None:      # a record of the first landing: no split
+                limits = [c for c in failed if c not in TOLERANCE_CHECKS]
+                tol = [c for c in failed if c in TOLERANCE_CHECKS]
             rows.append([f"({key})", COLUMN_NAMES.get(k, k), mm(col.get("final_error_m")),
-                         mm(col.get("max_deviation_m")), str(col.get("contacts")),
-                         f"{col.get('validator')}" + (f" ({failed})" if failed else ""),
+                         mm(col.get("max_deviation_m")), str(col.get("contacts")), str(col.get("validator")),
+                         ", ".join(limits) or "none", ", ".join(tol) or "none",
                          f"{cy['cycles']} ({cy['missed']})" if cy else "",
                          " / ".join(fmt(1e3 * cy[x], "ms") for x in ("solve_median", "solve_p95", "solve_max"))
                          if cy else ""])
@@ -503,13 +514,13 @@ def disturbance_section(doc, e, res):
           "the measured state; it estimates the disturbance from the controller's tracking error and corrects "
           "the GOAL by the predicted deflection of the tool). Max deviation: from the nominal plan's EE path at "
           "the same time. Validator: `rosrun agsim_sim validate`'s verdict of each column's commanded reference "
-          "under the same disturbance. Every column FAILs, for reasons the three share: they keep the thesis' "
-          "timing (AICO's one step per h from rest, with no ramp: the gantry's first 0.1 s needs ~5.7 m/s^2 "
-          "against its 1 m/s^2 limit, hence the acceleration and torque checks), joint_s starts on its limit "
-          "and the controller's spline between waypoints on the limit passes it by ~2e-5 rad (position; the "
-          "validator's controller check then refuses the recorded reference), and a pushed arm stays outside "
-          "the controller's joint goal tolerance. The plans aico_node sends are retimed (agsim_aico.timing) and "
-          "pass; closing the loop on the retimed plan is left for later.")
+          "under the same disturbance, from the robot's start. Every column's references run on the nominal's "
+          "ramped clock (agsim_aico.timing.ClockWarp: from and to rest with zero acceleration, C2, the points' "
+          "splines kept within the joint limits), so the loop closes on ramped plans: the commanded references "
+          "must pass the validator's LIMIT checks (positions, velocities, accelerations, torques, collisions); "
+          "the table says which fail, if any, and which of the dynamic check's TOLERANCE checks (the controller's "
+          "goal and path tolerances, tracking, contacts, saturation) the disturbance breaks (a pushed arm stays "
+          "outside the controller's joint goal tolerance: 'controller').")
     if res is None:
         doc.p("**Not run.**")
         return
