@@ -19,6 +19,12 @@ Every cycle (``rate``, 10 Hz default) ``RecedingHorizon.plan(t, q, reference)``:
 - a cycle slower than ``deadline`` (default 1 / rate, the whole cycle) is not sent and is counted (the
   last plan keeps running; its result still warm-starts the next cycle): in a live node the cycle never
   blocks the controller.
+- the ramped clock (``compare(ramp=True)``, the default; timing.ClockWarp of the nominal plan): the plan's
+  clock theta (step k at k h) runs against real time with C2 ramps at both ends, so every column's
+  references start and end at rest with zero acceleration (points at t(theta), velocities q_theta theta',
+  accelerations q_thetatheta theta'^2 + q_theta theta'', splines held within the joint limits, the bridge
+  from the running reference included); a cycle runs at each step h of that clock (10 Hz in the cruise),
+  from the reference at that step; the runs last the ramps' lag (t_r) longer than the goal time.
 Each cycle reports solve and cycle time, sweeps, horizon, the predicted terminal error of the plan (to
 goal') and the correction. ``closed_loop`` runs it against ``agsim_sim.sim.Simulator`` with JTC replacement
 semantics; ``open_loop`` and ``feedback_law_loop`` (constrained AICO's u = o + O x, ``control``) are
