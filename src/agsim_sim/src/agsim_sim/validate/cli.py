@@ -64,8 +64,9 @@ def build_parser():
                     help="end-effector bounds in the world frame (m)")
     ap.add_argument("--obstacle", type=_obstacle, action="append", default=[], metavar="SPEC",
                     help="extra obstacle (see below); repeatable")
-    ap.add_argument("--start", metavar="Q1,...,Q9", help="current joint positions (the controller starts here, from rest); "
-                    "without it the plan is judged from its first point, and the report says so")
+    ap.add_argument("--start", metavar="Q1,...,Q9",
+                    help="current joint positions (the controller starts here, from rest); without it the plan is "
+                    "judged from its first point, and the report says so")
     ap.add_argument("--max-jump", type=float, default=1.0, metavar="D",
                     help="largest change of a joint between consecutive points, rad or m (0: off; default 1.0)")
     ap.add_argument("--clearance", type=float, default=0.0, metavar="M", help="required clearance for collisions")
