@@ -100,6 +100,12 @@ class JointTrajectoryController:
         self.traj = tj.Trajectory.stop_ramp(now, p, v, T)
         return now + T
 
+    @property
+    def joints_done(self):
+        """(n,) bool of the active goal: joints that have been inside their goal tolerances since the last
+        point (the goal succeeds when all are); an array updated in place, also by the compiled loop."""
+        return self._joint_done
+
     def desired(self, t):
         """Desired (position, velocity, acceleration) at time ``t`` (state topic, query_state)."""
         return self.traj.sample(t)

@@ -48,6 +48,20 @@ class EffortAdapter:
         self._g = np.zeros(len(self.joint_names))
         self._updates = 0
 
+    @property
+    def uses_velocity_ff(self):
+        """Whether some joint has a non-zero velocity feed-forward gain."""
+        return self._use_vff
+
+    @property
+    def gravity_cache(self):
+        """(G(q) last computed (n,), updates counted): G is refreshed when updates % gravity_every == 0."""
+        return self._g, self._updates
+
+    def set_gravity_cache(self, g, updates):
+        """Continue from a G(q) and update count computed elsewhere (the compiled loop's)."""
+        self._g, self._updates = g, int(updates)
+
     def starting(self):
         self.pid.reset()
         self._g[:] = 0.0

@@ -29,6 +29,11 @@ class PID:
         return cls([x.get("p", 0.0) for x in g], [x.get("i", 0.0) for x in g],
                    [x.get("d", 0.0) for x in g], [x.get("i_clamp", 0.0) for x in g])
 
+    @property
+    def uses_integral(self):
+        """Whether the integral term can act (some joint has both i and i_clamp non-zero)."""
+        return self._use_i
+
     def reset(self):
         self.i_error[:] = 0.0
 

@@ -94,8 +94,9 @@ class SegmentTolerances:
         t.goal_time = _update(gtt, t.goal_time)
         return t
 
-    def _limits(self, which):
-        """(position, velocity or None) comparison bounds: inf where not enforced (cached per object)."""
+    def bounds(self, which):
+        """(position, velocity or None) comparison bounds of ``which`` ("path" or "goal"): inf where not
+        enforced, None when no velocity is (cached per object; do not modify)."""
         cache = self.__dict__.setdefault("_cache", {})
         if which not in cache:
             tol = self.path if which == "path" else self.goal
@@ -107,7 +108,7 @@ class SegmentTolerances:
     def _check(self, which, e, ed):
         """(n,) bool violations of position / velocity errors (the controller's acceleration error is 0,
         as the peer's, so an acceleration tolerance never fails)."""
-        pos, vel = self._limits(which)
+        pos, vel = self.bounds(which)
         bad = np.abs(e) > pos
         if vel is not None:
             bad |= np.abs(ed) > vel

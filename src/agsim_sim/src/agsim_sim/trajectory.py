@@ -187,6 +187,30 @@ class Trajectory:
         """All coefficients (m, n, 6) (a copy when the trajectory has a tail)."""
         return self._blocks[0][0] if len(self._blocks) == 1 else np.concatenate([b[0] for b in self._blocks])
 
+    def segment_arrays(self, i0, i1):
+        """(starts, ends (i1 - i0,), coefficients (i1 - i0, n, 6), end positions (i1 - i0, n)) of segments
+        i0 <= k < i1, contiguous float arrays: views of the stored blocks, copied only where the range spans
+        the head and the tail (what the compiled loop reads)."""
+        m = self.starts.size
+        i0, i1 = max(int(i0), 0), min(int(i1), m)
+        if i1 <= i0:
+            raise ValueError(f"segment range [{i0}, {i1}) is empty (the trajectory has {m} segments)")
+        nh = self._nh
+        parts = []
+        if i0 < nh:
+            parts.append((self._blocks[0], i0, min(i1, nh)))
+        if i1 > nh:
+            parts.append((self._blocks[1], max(i0, nh) - nh, i1 - nh))
+        if len(parts) == 1:
+            (c, _, p1), lo, hi = parts[0]
+            c, p1 = c[lo:hi], p1[lo:hi]
+        else:
+            c = np.concatenate([b[0][lo:hi] for b, lo, hi in parts])
+            p1 = np.concatenate([b[2][lo:hi] for b, lo, hi in parts])
+        return (np.ascontiguousarray(self.starts[i0:i1], dtype=float),
+                np.ascontiguousarray(self.ends[i0:i1], dtype=float),
+                np.ascontiguousarray(c, dtype=float), np.ascontiguousarray(p1, dtype=float))
+
     def _seg(self, k):
         """(coefs (n, 6), start position, end position) of segment k."""
         if k < self._nh:
