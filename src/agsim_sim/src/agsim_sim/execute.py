@@ -10,14 +10,14 @@ import numpy as np
 
 from agsim_sim import trajectory as tj
 from agsim_sim.controller import Goal
-from agsim_sim.sim import Simulator
+from agsim_sim.sim import Simulator, StepRecord
 from agsim_sim.trajectory import JointTrajectory, TrajectoryError
 
 
 @dataclass
 class ExecutionResult:
     """Recorded execution. Arrays have one row per record (every ``record_every`` steps, plus the
-    first and last step); joint columns are in ``joint_names`` (the controller's order)."""
+    first and last step: ``sim.StepRecord``); joint columns are in ``joint_names`` (the controller's order)."""
     joint_names: List[str]
     t: np.ndarray
     q: np.ndarray
@@ -67,10 +67,11 @@ def execute_trajectory(joint_names, times, positions, velocities=None, accelerat
     result (``goal_time_tolerance`` > 0 replaces the configured goal_time, as in an action goal). Invalid input
     comes back as the controller's error code/string with empty records. ``path_tolerance`` and
     ``goal_tolerance``: lists of controller.JointToleranceSpec; ``simulator``: reuse a Simulator
-    (it is reset to ``start``; note its gravity setting wins over ``gravity``).
+    (it is reset to ``start``; note its gravity setting wins over ``gravity``); else one is made with
+    ``sim_kwargs`` (its pybullet world from the thread's pool unless ``pooled=False``).
     """
     own = simulator is None
-    sim = Simulator(gravity=gravity, dt=dt, **sim_kwargs) if own else simulator
+    sim = Simulator(gravity=gravity, dt=dt, **{"pooled": True, **sim_kwargs}) if own else simulator
     try:
         return _run(sim, joint_names, times, positions, velocities, accelerations, start, settle_time,
                     record_every, path_tolerance, goal_tolerance, goal_time_tolerance)
@@ -114,42 +115,13 @@ def _run(sim, joint_names, times, positions, velocities, accelerations, start, s
         sim.controller.command(traj, sim.t, sim.q, goal)
     except TrajectoryError as e:
         return refused(e.code, e.message)
-    t0 = sim.t
-    t_end = t0 + (times[-1] if times.size else 0.0)
+    t_end = times[-1] if times.size else 0.0
     # the controller decides by the last point + its goal time (the goal's, else constraints/goal_time)
-    stop_at = t_end + max(settle_time, sim.controller.tol.goal_time) + 2.0 * sim.dt
-    rec = {k: [] for k in ("t", "q", "qd", "tau", "q_des", "qd_des", "sat")}
-    contacts = []
-    sat = np.zeros(n, dtype=bool)
+    stop_at = sim.t + t_end + max(settle_time, sim.controller.tol.goal_time) + 2.0 * sim.dt
     ctrl = sim.controller
-    finished_at = float("nan")
-
-    def record():
-        rec["t"].append(sim.t - t0)
-        rec["q"].append(sim.q)
-        rec["qd"].append(sim.qd)
-        rec["tau"].append(sim.physics.tau.copy())
-        rec["q_des"].append(ctrl.q_des.copy())
-        rec["qd_des"].append(ctrl.qd_des.copy())
-        rec["sat"].append(sat.copy())
-
-    record()
-    k = 0
-    while True:
-        sim.step()
-        k += 1
-        sat |= sim.physics.saturated
-        for a, b, depth, _ in sim.contacts:
-            contacts.append((sim.t - t0, a, b, depth))
-        done = goal.code is not None
-        if done and np.isnan(finished_at):
-            finished_at = sim.t - t0
-        last = (done and (goal.code != tj.SUCCESSFUL or sim.t >= stop_at - 1e-9)) or sim.t >= stop_at - 1e-9
-        if k % record_every == 0 or last:
-            record()
-            sat[:] = False
-        if last:
-            break
+    rec = StepRecord(sim, _steps_until(sim, stop_at - 1e-9), record_every, goal)
+    while rec.k < rec.k_last and not rec.stop:
+        sim.step(rec.k_last - rec.k, record=rec)
     if goal.code is None:
         ctrl.preempt("execution ended")
         code, msg = tj.GOAL_TOLERANCE_VIOLATED, (f"goal not reached within settle_time {settle_time} s after the "
@@ -157,11 +129,18 @@ def _run(sim, joint_names, times, positions, velocities, accelerations, start, s
                                                  f" has the largest error {np.max(np.abs(ctrl.error)):.4g}")
     else:
         code, msg = goal.code, goal.message
-    q = np.array(rec["q"])
-    ee = np.array([sim.model.fk(x) for x in q])
-    return ExecutionResult(sim.joint_names, np.array(rec["t"]), q, np.array(rec["qd"]), np.array(rec["tau"]),
-                           np.array(rec["q_des"]), np.array(rec["qd_des"]), ee, np.array(rec["sat"]), contacts,
-                           goal.contact_count, code, msg, finished_at)
+    t, q, qd, tau, q_des, qd_des, sat = rec.arrays()
+    ee = sim.ee_positions(q)
+    return ExecutionResult(sim.joint_names, t, q, qd, tau, q_des, qd_des, ee, sat, rec.contacts, goal.contact_count,
+                           code, msg, rec.finished_at)
+
+
+def _steps_until(sim, t):
+    """The number of steps after which the simulator's time (integer nanoseconds, ``sim.t``) is >= t."""
+    k = max(int(np.ceil((t - sim.t) / sim.dt)) - 2, 0)
+    while (sim.steps + k) * sim.dt_ns * 1e-9 < t:
+        k += 1
+    return k
 
 
 def min_jerk(q0, q1, duration, count=51):

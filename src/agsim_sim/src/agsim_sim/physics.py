@@ -11,11 +11,15 @@
 - Body wrenches (``BodyWrench``, gazebo_msgs/ApplyBodyWrench semantics): re-applied before every
   step on sim time with applyExternalForce/Torque in WORLD_FRAME (pybullet's LINK_FRAME is the
   link's centre-of-mass frame, not the URDF link frame), the force at the URDF link origin.
+- ``Physics.pooled``: a world of this thread's pool, restored (pybullet restoreState) to the state it
+  was built in, so that short runs (the validator's dynamic check, the executor) do not pay pybullet's
+  connect and URDF load each time; it steps as a new world does (tested bit for bit).
 """
 import contextlib
 import ctypes
 import os
 import sys
+import threading
 
 from dataclasses import dataclass
 from typing import Optional
@@ -26,6 +30,8 @@ import pybullet as pb
 from agsim_description import urdf_path as _default_urdf
 
 TANK = "tank"
+_POOL = threading.local()     # per thread: configuration key -> free pooled worlds
+_POOL_SIZE = 2                # free worlds kept per thread and configuration
 
 
 @contextlib.contextmanager
@@ -118,7 +124,9 @@ class Physics:
         self.joint_names = list(joint_names)
         self.idx = [by_joint[j] for j in joint_names]
         self.n = len(self.idx)
-        self.effort_limit = np.array([pb.getJointInfo(b, i, physicsClientId=c)[10] for i in self.idx])
+        info = [pb.getJointInfo(b, i, physicsClientId=c) for i in self.idx]
+        self.effort_limit = np.array([x[10] for x in info])
+        self.dof_index = [x[4] for x in info]     # each joint's velocity (u) index: pybullet's motor addresses
         for i in range(-1, pb.getNumJoints(b, physicsClientId=c)):
             pb.changeDynamics(b, i, linearDamping=damping, angularDamping=damping, physicsClientId=c)
         for i in self.idx:
@@ -138,6 +146,7 @@ class Physics:
         self.wrenches = []          # BodyWrench list, applied by step(t_ns)
         self.applied_wrenches = []  # (link, force (3,), torque (3,)) world axes, applied in the last step
         self.water = None           # agsim_sim.water.Water, applied before every step when set
+        self._pool_key = self._initial = None   # pooled worlds: their pool and the state they were built in
 
     def set_gravity(self, on):
         self.gravity = bool(on)
@@ -246,6 +255,47 @@ class Physics:
             st = pb.getLinkState(self.body, i, computeForwardKinematics=True, physicsClientId=self.client)
             p, quat = st[4], st[5]
         return np.array(p), np.array(pb.getMatrixFromQuaternion(quat)).reshape(3, 3)
+
+    @classmethod
+    def pooled(cls, joint_names, urdf=None, dt=0.001, gravity=True, allowed_pairs=(), damping=0.04, g=9.81):
+        """A world like ``Physics(...)`` from this thread's pool (built when none is free), restored to the
+        state it was built in; ``release()`` returns it."""
+        key = (tuple(joint_names), urdf or _default_urdf(), float(dt), tuple(sorted(tuple(p) for p in allowed_pairs)),
+               float(damping), float(g))
+        free = getattr(_POOL, "free", None)
+        if free is None:
+            free = _POOL.free = {}
+        worlds = free.get(key)
+        if worlds:
+            ph = worlds.pop()
+            pb.restoreState(ph._initial, physicsClientId=ph.client)
+            ph._fresh(gravity)
+        else:
+            ph = cls(joint_names, urdf, dt, gravity, allowed_pairs, damping, g)
+            ph._initial = pb.saveState(physicsClientId=ph.client)
+        ph._pool_key = key
+        return ph
+
+    def _fresh(self, gravity):
+        """The Python-side state of a new world (after restoreState)."""
+        self.set_gravity(gravity)
+        self.tau = np.zeros(self.n)
+        self.tau_requested = np.zeros(self.n)
+        self.wrenches = []
+        self.applied_wrenches = []
+        self.water = None
+
+    def release(self):
+        """A pooled world goes to the releasing thread's pool (disconnected when that is full); any other
+        is closed. The world must not be used afterwards."""
+        key = getattr(self, "_pool_key", None)
+        self._pool_key = None
+        free = getattr(_POOL, "free", None)
+        worlds = None if key is None or free is None else free.setdefault(key, [])
+        if worlds is not None and self.client is not None and len(worlds) < _POOL_SIZE and self not in worlds:
+            worlds.append(self)
+        else:
+            self.close()
 
     def close(self):
         if self.client is not None:

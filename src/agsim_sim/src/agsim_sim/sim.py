@@ -11,10 +11,13 @@ Two implementations of ``step``, selected by ``fast`` (default: the compiled one
 - the Python loop (``fast=False``, the reference and the test oracle): controller.update,
   physics.apply / step / state / contacts, as above;
 - the compiled loop (``agsim_sim._loop``, C++ with KDL's ChainDynParam): the same operations in the
-  same order for every step it can take alone (no body wrench, no water, no contact pair open, the
-  active goal in its path phase without a violation), calling pybullet's functions directly; every
-  other step (a path violation, the goal phase after the last point, contacts found) runs through the
-  Python loop, so results, goal outcomes and contact counts are the reference's.
+  same order, many steps a call, for every step it can take alone (no body wrench, no water, no contact
+  pair open, no violation, not the step that ends the goal), calling pybullet's C API with the GIL
+  released (``Simulator.capi``; pybullet's Python functions when its client table cannot be found); every
+  other step (a path violation, the step that ends a goal, contacts found) runs through the Python loop,
+  so results, goal outcomes and contact counts are the reference's.
+``step(count, record=StepRecord(...))`` keeps the per-step records of a run (the ROS-free executor's) in
+preallocated buffers, written by whichever loop takes the step: the same records as stepping one at a time.
 """
 import numpy as np
 import pybullet as pb
@@ -23,7 +26,7 @@ from agsim_description import load_model
 from agsim_sim.controller import JointTrajectoryController
 from agsim_sim.hardware_adapter import EffortAdapter, GravityCompensation
 from agsim_sim.physics import Physics
-from agsim_sim.trajectory import Limits
+from agsim_sim.trajectory import SUCCESSFUL, Limits
 
 
 def _import_loop():
@@ -86,17 +89,20 @@ class Simulator:
 
     def __init__(self, model=None, gravity=True, dt=0.001, gravity_comp=True, gravity_comp_every=1,
                  stop_on_path_violation=None, controller_config=None, urdf=None, contact_every=1, water=None,
-                 fast=None):
+                 fast=None, pybullet_capi=True, pooled=False):
         """``water``: agsim_sim.water.WaterParams (on when ``enabled``), None = agsim_description's
         water.yaml (off by default), False = off. ``fast``: the compiled loop (None: when built; True
-        requires it; False: the Python reference loop)."""
+        requires it; False: the Python reference loop); ``pybullet_capi``: the compiled loop calls pybullet's
+        C API when it can find it (False: pybullet's Python functions, the GIL held); ``pooled``: the pybullet
+        world comes from this thread's pool (``physics.Physics.pooled``) and goes back to it on ``close``."""
         self.model = model or load_model(urdf)
         cfg = self.model.config
         self.joint_names = list(cfg.joint_names)
         self.n = len(self.joint_names)
         self.dt = float(dt)
-        self.physics = Physics(self.joint_names, urdf=urdf, dt=dt, gravity=gravity,
-                               allowed_pairs=cfg.allowed_collisions)
+        make = Physics.pooled if pooled else Physics
+        self.physics = make(self.joint_names, urdf=urdf, dt=dt, gravity=gravity, allowed_pairs=cfg.allowed_collisions)
+        self._closed = False
         self.dt_ns = int(round(self.dt * 1e9))
         if water is None:
             from agsim_sim.water import WaterParams
@@ -126,7 +132,8 @@ class Simulator:
         if fast and _loop is None:
             raise RuntimeError("fast=True: agsim_sim._loop is not built (catkin_make)")
         self.fast = _loop is not None if fast is None else bool(fast)
-        self._loop = self._gains = None
+        self._loop = self._gains = self._cgrav = None
+        self._pybullet_capi = bool(pybullet_capi)
         self._traj_arrays = (None, None)
         self._tol_arrays = (None, None)
 
@@ -160,16 +167,20 @@ class Simulator:
         self.controller.start(self.t, self.q)
         self._pairs = set()
 
-    def step(self, count=1):
+    def step(self, count=1, record=None):
         """Advance ``count`` physics steps; returns the contacts seen at the last one.
 
-        One getJointStates per step: the state read after a step is the next step's feedback.
+        One getJointStates per step: the state read after a step is the next step's feedback. ``record``: a
+        StepRecord that every step is recorded into; the steps stop early when it says so (``record.stop``:
+        its goal ended in a failure).
         """
+        if self._closed:
+            raise RuntimeError("the simulator is closed")
         if self.fast:
-            return self._step_fast(count)
-        return self._step_python(count)
+            return self._step_fast(int(count), record)
+        return self._step_python(int(count), record)
 
-    def _step_python(self, count):
+    def _step_python(self, count, record=None):
         """The reference loop."""
         ph, ctrl = self.physics, self.controller
         q, qd = self.q, self.qd
@@ -184,9 +195,22 @@ class Simulator:
             q, qd = self.q, self.qd = ph.state()
             if self.steps % self.contact_every == 0:
                 self._check_contacts()
+            if record is not None:
+                record.after_step(self)
+                if record.stop:
+                    break
         return self.contacts
 
     # ------------------------------------------------------------------ compiled loop
+    @property
+    def capi(self):
+        """Whether the compiled loop calls pybullet's C API (None: no compiled loop in use); see _loop."""
+        if not self.fast:
+            return None
+        if self._loop is None:
+            self._make_loop()
+        return None if self._loop is None else self._loop.capi
+
     def _gain_arrays(self):
         ad, ph = self.adapter, self.physics
         return (ad.pid.p, ad.pid.i, ad.pid.d, ad.pid.i_max, ad.velocity_ff, ph.effort_limit)
@@ -204,8 +228,11 @@ class Simulator:
         if any(a.dtype != float or not a.flags.c_contiguous for a in self._gains):
             self._gains = None          # the loop reads these arrays in place: Python steps only
             return
-        self._cgrav = compiled_gravity(self.model)
-        self._loop = _loop.Loop(pb, ph.body, list(ph.idx), ph.client, self.dt_ns, *self._gains, self._cgrav)
+        if self._cgrav is None:
+            self._cgrav = compiled_gravity(self.model)
+        self._loop = _loop.Loop(pb, ph.body, list(ph.idx), list(ph.dof_index), ph.client, self.dt_ns, *self._gains,
+                                self._cgrav, [tuple(sorted(p)) for p in ph.allowed if len(p) == 2],
+                                self._pybullet_capi)
 
     def _fast_ok(self):
         """Whether the compiled loop can take the next steps alone (else: one Python step)."""
@@ -218,66 +245,70 @@ class Simulator:
     def _trajectory_arrays(self, traj, t0, t1):
         """(starts, ends, coefs, p1) of the segments the loop can reach between times t0 and t1: the one active
         at t0 up to the last one starting by t1 (the loop picks the last segment starting at or before now, so
-        the window samples as the whole trajectory does there). Views of the trajectory's arrays, copied only
-        where the window spans its two blocks: a 100 000-point goal is never concatenated in the loop."""
+        the window samples as the whole trajectory does there). Views of the trajectory's arrays
+        (Trajectory.segment_arrays): a 100 000-point goal is never concatenated in the loop."""
+        key, arrays = self._traj_arrays
+        if key is not None and key[0] is traj and key[3] <= t0 and t1 <= key[4]:
+            return arrays       # the window cached covers [t0, t1]
         st = traj.starts
         i0 = max(int(np.searchsorted(st, t0, side="right")) - 1, 0)
         i1 = max(int(np.searchsorted(st, t1, side="right")), i0 + 1)
-        key = (traj, i0, i1)
-        if self._traj_arrays[0] != key:
-            nh = traj._nh
-            parts = [(b, lo - off, hi - off) for b, off, lo, hi in
-                     ((traj._blocks[0], 0, i0, min(i1, nh)),
-                      (traj._blocks[-1] if len(traj._blocks) > 1 else None, nh, max(i0, nh), i1)) if hi > lo]
-            if len(parts) == 1:
-                (c, _, p1), lo, hi = parts[0]
-                c, p1 = c[lo:hi], p1[lo:hi]
-            else:
-                c = np.concatenate([b[0][lo:hi] for b, lo, hi in parts])
-                p1 = np.concatenate([b[2][lo:hi] for b, lo, hi in parts])
-            self._traj_arrays = (key, (np.ascontiguousarray(st[i0:i1], dtype=float),
-                                       np.ascontiguousarray(traj.ends[i0:i1], dtype=float),
-                                       np.ascontiguousarray(c, dtype=float), np.ascontiguousarray(p1, dtype=float)))
-        return self._traj_arrays[1]
+        if key is None or key[:3] != (traj, i0, i1):
+            arrays = traj.segment_arrays(i0, i1)
+        # the same window serves every [a, b] with i0's segment active at a and no later start by b
+        lo = st[i0] if i0 > 0 else -np.inf
+        hi = st[i1] if i1 < st.size else np.inf
+        self._traj_arrays = ((traj, i0, i1, lo, np.nextafter(hi, -np.inf)), arrays)
+        return arrays
 
-    def _tolerance_arrays(self, tol):
+    def _goal_arrays(self, tol):
+        """(path position, path velocity, goal position, goal velocity) bounds of ``tol`` for the loop
+        (tolerances.SegmentTolerances.bounds; an empty velocity array when none is enforced)."""
         if self._tol_arrays[0] is not tol:
-            pos, vel = tol._limits("path")
-            self._tol_arrays = (tol, (np.ascontiguousarray(pos, dtype=float),
-                                      np.ascontiguousarray(vel if vel is not None else np.zeros(0), dtype=float)))
+            out = []
+            for which in ("path", "goal"):
+                pos, vel = tol.bounds(which)
+                out += [np.ascontiguousarray(pos, dtype=float),
+                        np.ascontiguousarray(vel if vel is not None else _EMPTY, dtype=float)]
+            self._tol_arrays = (tol, tuple(out))
         return self._tol_arrays[1]
 
-    def _step_fast(self, count):
+    def _step_fast(self, count, record=None):
         if self._loop is None or not self._gains_same():
             self._make_loop()
         if self._loop is None:
-            return self._step_python(count)
+            return self._step_python(count, record)
         ctrl, ad, ph = self.controller, self.adapter, self.physics
-        left = int(count)
-        while left > 0:
+        left = count
+        while left > 0 and not (record is not None and record.stop):
             if not self._fast_ok():
-                self._step_python(1)
+                self._step_python(1, record)
                 left -= 1
                 continue
             starts, ends, coefs, p1 = self._trajectory_arrays(ctrl.traj, self.t, self.t + (left + 1) * self.dt)
             goal = ctrl.goal
             if goal is not None:
-                pos, vel = self._tolerance_arrays(ctrl.tol)
+                tol = ctrl.tol
+                pp, pv, gp, gv = self._goal_arrays(tol)
+                goal_time, done_mask = tol.goal_time, ctrl.joints_done
             else:
-                pos = vel = _EMPTY
+                pp = pv = gp = gv = _EMPTY
+                goal_time, done_mask = 0.0, None
             has_last = ctrl.last_time is not None
-            done, status, updates, last_time, checks, q, qd, g, o = self._loop.run(
+            g_cache, updates = ad.gravity_cache
+            done, status, updates, last_time, checks, q, qd, g, o, row = self._loop.run(
                 left, self.steps, float(ctrl.last_time) if has_last else 0.0, has_last, starts, ends, coefs, p1,
-                self.q, self.qd, ad.pid.i_error, ad._g, ad._updates, ad.pid._use_i, ad._use_vff,
+                self.q, self.qd, ad.pid.i_error, g_cache, updates, ad.pid.uses_integral, ad.uses_velocity_ff,
                 ad.gravity is not None, ad.gravity_every, goal is not None, float(ctrl.goal_start),
-                float(ctrl.goal_end), pos, vel, self.contact_every)
+                float(ctrl.goal_end), pp, pv, float(goal_time), gp, gv, done_mask, self.contact_every,
+                None if record is None else record.buffers())
             if done:
                 left -= done
                 self.steps += done
                 self.t_ns = self.steps * self.dt_ns
                 self.t = self.t_ns * 1e-9
                 self.q, self.qd = q, qd
-                ad._g, ad._updates = g, updates
+                ad.set_gravity_cache(g, updates)
                 ctrl.last_time = last_time
                 ctrl.q_des, ctrl.qd_des, ctrl.qdd_des, ctrl.error, ctrl.error_dot = o[0], o[1], o[2], o[3], o[4]
                 self.tau_cmd = ph.tau_requested = o[5]
@@ -286,10 +317,14 @@ class Simulator:
                     ph.applied_wrenches = []
                 if checks:
                     self.contacts = []
+                if record is not None:
+                    record.advanced(done, row)
             if status == _loop.CONTACTS:
                 self._check_contacts()
+                if record is not None:
+                    record.add_contacts(self)
             elif status == _loop.PYTHON:
-                self._step_python(1)
+                self._step_python(1, record)
                 left -= 1
         return self.contacts
 
@@ -310,5 +345,92 @@ class Simulator:
         """End-effector position (origin of the tip link in world) by KDL FK."""
         return self.model.fk(self.q if q is None else q)
 
+    def ee_positions(self, Q):
+        """End-effector positions (m, 3) of joint vectors Q (m, n): KDL's FK over the model's chain, compiled
+        when built (the same solver as ``model.fk``), else ``model.fk`` row by row. Also after ``close``."""
+        Q = np.ascontiguousarray(Q, dtype=float).reshape(-1, self.n)
+        if not np.all(np.isfinite(Q)):
+            raise ValueError("joint values must be finite")
+        if _loop is None:
+            return np.array([self.model.fk(q) for q in Q]).reshape(-1, 3)
+        if self._cgrav is None:
+            self._cgrav = compiled_gravity(self.model)
+        return self._cgrav.tip_positions(Q)
+
     def close(self):
-        self.physics.close()
+        if not self._closed:
+            self._closed = True
+            self._loop = None
+            self.physics.release()
+
+
+class StepRecord:
+    """The records of a run of ``k_last`` steps (the ROS-free executor's), in preallocated buffers.
+
+    Row 0 is the state before the first step; step k = 1, 2, ... of the run is recorded when
+    ``k % every == 0``, at ``k_last`` and at the step its ``goal`` ends in a failure (``stop``: the run ends
+    there): ``t`` (s since the run began), ``q``, ``qd``, ``tau`` (the applied efforts), ``q_des``, ``qd_des``
+    (the desired state the step commanded), ``sat`` (the command exceeded an effort limit at some step since
+    the previous row). ``contacts``: (t, link_a, link_b, depth) for every step after which the simulator
+    holds contacts; ``finished_at``: the run's time its goal ended (nan while it runs). Python steps call
+    ``after_step``; the compiled loop writes the same rows into the same buffers (``buffers``).
+    """
+
+    def __init__(self, sim, k_last, every=10, goal=None):
+        self.k_last, self.every, self.goal = int(k_last), max(1, int(every)), goal
+        rows = self.k_last // self.every + 2
+        n = sim.n
+        self.t = np.zeros(rows)
+        self.q, self.qd, self.tau = np.zeros((rows, n)), np.zeros((rows, n)), np.zeros((rows, n))
+        self.q_des, self.qd_des = np.zeros((rows, n)), np.zeros((rows, n))
+        self.sat = np.zeros((rows, n), dtype=bool)
+        self._sat = np.zeros(n, dtype=bool)     # saturation since the last row
+        self.row, self.k, self.t0 = 0, 0, sim.t
+        self.contacts = []
+        self.finished_at = float("nan")
+        self.stop = False
+        self._write(sim)
+
+    def _write(self, sim):
+        r = self.row
+        ctrl = sim.controller
+        self.t[r] = sim.t - self.t0
+        self.q[r], self.qd[r], self.tau[r] = sim.q, sim.qd, sim.physics.tau
+        self.q_des[r], self.qd_des[r] = ctrl.q_des, ctrl.qd_des
+        self.sat[r] = self._sat
+        self._sat[:] = False
+        self.row = r + 1
+
+    def add_contacts(self, sim):
+        """The simulator's contacts after the current step."""
+        t = sim.t - self.t0
+        self.contacts.extend((t, a, b, depth) for a, b, depth, _ in sim.contacts)
+
+    def after_step(self, sim):
+        """Record the step ``sim`` has just taken (Python's loop)."""
+        self.k += 1
+        self._sat |= sim.physics.saturated
+        if sim.contacts:
+            self.add_contacts(sim)
+        g = self.goal
+        if g is not None and g.code is not None:
+            if np.isnan(self.finished_at):
+                self.finished_at = sim.t - self.t0
+            self.stop = g.code != SUCCESSFUL
+        if self.k % self.every == 0 or self.k >= self.k_last or self.stop:
+            self._write(sim)
+
+    def advanced(self, steps, row):
+        """The compiled loop took ``steps`` steps and wrote the rows up to ``row``."""
+        self.k += int(steps)
+        self.row = int(row)
+
+    def buffers(self):
+        """What the compiled loop writes into (agsim_sim._loop.Loop.run's ``record``)."""
+        return (self.t, self.q, self.qd, self.tau, self.q_des, self.qd_des, self.sat, self._sat, self.row, self.k,
+                self.k_last, self.every, self.t0)
+
+    def arrays(self):
+        """(t, q, qd, tau, q_des, qd_des, sat) of the rows written (views)."""
+        r = self.row
+        return (self.t[:r], self.q[:r], self.qd[:r], self.tau[:r], self.q_des[:r], self.qd_des[:r], self.sat[:r])

@@ -1,24 +1,37 @@
 // agsim_sim._loop: the Simulator's per-step work compiled (used by agsim_sim/sim.py's fast path).
 //
 // Per physics step, exactly the Python reference's operations in the same order (controller.update:
-// trajectory sample, errors, path-tolerance check; hardware_adapter.EffortAdapter: PID, velocity
+// trajectory sample, errors, the goal's tolerance checks; hardware_adapter.EffortAdapter: PID, velocity
 // feed-forward, G(q) every k updates by KDL's ChainDynParam; physics.apply's clamp), then pybullet's
-// setJointMotorControlArray / stepSimulation / getJointStates / getContactPoints called on the pybullet
-// module itself. Whatever needs Python (a path-tolerance violation, the goal phase after the last point,
-// contacts found) returns to the caller, which runs that step by the Python reference.
+// torque command, step, joint states and contact points, by its C API without the GIL (else by its Python
+// functions), and the step's record (agsim_sim.sim.StepRecord: state, effort, desired, saturation) into the
+// caller's buffers. Many steps a call; whatever needs Python (a path-tolerance violation, the step that ends
+// a goal, contacts found) returns to the caller, which runs that step by the Python reference.
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
 #include <kdl/chain.hpp>
 #include <kdl/chaindynparam.hpp>
+#include <kdl/chainfksolverpos_recursive.hpp>
 #include <kdl/jntarray.hpp>
+
+#include <dlfcn.h>
+#include <elf.h>
+#include <link.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <map>
 #include <memory>
+#include <mutex>
+#include <set>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 namespace py = pybind11;
@@ -61,6 +74,7 @@ class Gravity {
   }
   void finish() {
     dyn_ = std::make_unique<KDL::ChainDynParam>(chain_, KDL::Vector(0.0, 0.0, -g_));
+    fk_ = std::make_unique<KDL::ChainFkSolverPos_recursive>(chain_);
     q_.resize(chain_.getNrOfJoints());
     G_.resize(chain_.getNrOfJoints());
     const int ns = chain_.getNrOfSegments();
@@ -117,6 +131,24 @@ class Gravity {
     if (dyn_->JntToGravity(q_, G_) < 0) throw std::runtime_error("KDL JntToGravity failed");
     for (int i = 0; i < n; ++i) out[i] = G_(i);
   }
+  /// Tip positions (m, 3) of joint vectors Q (m, n): KDL's ChainFkSolverPos_recursive, as the model's fk.
+  py::array_t<double> tip_positions(const Arr& Q) {
+    if (!fk_) throw std::runtime_error("Gravity: finish() not called");
+    const int n = joints();
+    if (Q.ndim() != 2 || Q.shape(1) != n) throw std::invalid_argument("Q must be (m, " + std::to_string(n) + ")");
+    const py::ssize_t m = Q.shape(0);
+    py::array_t<double> out(std::vector<py::ssize_t>{m, 3});
+    const double* q = Q.data();
+    double* o = out.mutable_data();
+    KDL::JntArray qa(n);
+    KDL::Frame f;
+    for (py::ssize_t r = 0; r < m; ++r) {
+      for (int i = 0; i < n; ++i) qa(i) = q[r * n + i];
+      if (fk_->JntToCart(qa, f) < 0) throw std::runtime_error("KDL forward kinematics failed");
+      for (int i = 0; i < 3; ++i) o[r * 3 + i] = f.p(i);
+    }
+    return out;
+  }
   py::array_t<double> call(const Arr& q, bool kdl) {
     auto v = vec(q, joints(), "q");
     py::array_t<double> out(joints());
@@ -131,11 +163,189 @@ class Gravity {
   double g_;
   KDL::Chain chain_;
   std::unique_ptr<KDL::ChainDynParam> dyn_;
+  std::unique_ptr<KDL::ChainFkSolverPos_recursive> fk_;
   KDL::JntArray q_, G_;
   std::vector<int> joint_of_;
   std::vector<double> mass_;
   std::vector<KDL::Vector> cog_, point_, axis_, mc_;
 };
+
+// ---------------------------------------------------------------------------------------------- pybullet
+// pybullet's C API (bullet3 examples/SharedMemory/PhysicsClientC_API.h, SharedMemoryPublic.h of the pinned
+// pybullet 3.2.7): the functions the loop calls, exported by the pybullet module itself, and the layouts of
+// the three structs it reads. pybullet ships no headers and keeps its client handles in a file-local table
+// (pybullet.c's sPhysicsClients1), which the module's symbol table names (the wheel is not stripped): the
+// handle of a client id is read from there once, checked against pybullet's own answers, and the loop then
+// runs its steps without a Python object and without the GIL. When any of that fails (another pybullet
+// build), the loop calls pybullet's Python functions instead (the same commands, the GIL held).
+namespace b3 {
+struct ClientTag;
+struct CommandTag;
+struct StatusTag;
+using Client = ClientTag*;
+using Command = CommandTag*;
+using Status = StatusTag*;
+struct JointSensorState {  // struct b3JointSensorState
+  double position, velocity, reaction[6], motor_torque;
+};
+struct ContactPoint {  // struct b3ContactPointData
+  int flags, body_a, body_b, link_a, link_b;
+  double on_a[3], on_b[3], normal_on_b[3], distance, normal_force, friction1, friction2, dir1[3], dir2[3];
+};
+struct ContactInformation {  // struct b3ContactInformation
+  int count;
+  ContactPoint* points;
+};
+static_assert(sizeof(JointSensorState) == 72 && sizeof(ContactPoint) == 176, "pybullet struct layout");
+// EnumSharedMemoryServerStatus values of SharedMemoryPublic.h (SHARED_MEMORY_MAGIC_NUMBER 202010061)
+constexpr int kActualStateCompleted = 21, kStepCompleted = 26, kContactsCompleted = 39;
+constexpr int kMaxClients = 1024;  // pybullet.c's MAX_PHYSICS_CLIENTS
+
+struct Api {
+  int (*can_submit)(Client) = nullptr;
+  Status (*submit)(Client, Command) = nullptr;
+  int (*status_type)(Status) = nullptr;
+  int (*num_joints)(Client, int) = nullptr;
+  Command (*init_step)(Client) = nullptr;
+  Command (*init_control)(Client, int, int) = nullptr;
+  int (*set_torque)(Command, int, double) = nullptr;
+  Command (*init_state)(Client, int) = nullptr;
+  int (*joint_state)(Client, Status, int, JointSensorState*) = nullptr;
+  Command (*init_contacts)(Client) = nullptr;
+  void (*filter_a)(Command, int) = nullptr;
+  void (*filter_b)(Command, int) = nullptr;
+  void (*contacts)(Client, ContactInformation*) = nullptr;
+  Client* table = nullptr;  // sPhysicsClients1
+  std::string why;          // why the C API is not used ("" when it is)
+};
+
+/// st_value of a symbol in an ELF64 file's .symtab (0 when absent).
+uint64_t elf_symbol(const std::string& path, const char* name) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (f == nullptr) return 0;
+  auto read_at = [f](uint64_t off, void* buf, size_t size) {
+    return std::fseek(f, static_cast<long>(off), SEEK_SET) == 0 && std::fread(buf, 1, size, f) == size;
+  };
+  uint64_t value = 0;
+  Elf64_Ehdr eh;
+  if (read_at(0, &eh, sizeof eh) && std::memcmp(eh.e_ident, ELFMAG, SELFMAG) == 0 && eh.e_ident[EI_CLASS] == ELFCLASS64 &&
+      eh.e_shentsize == sizeof(Elf64_Shdr)) {
+    std::vector<Elf64_Shdr> sh(eh.e_shnum);
+    if (read_at(eh.e_shoff, sh.data(), sh.size() * sizeof(Elf64_Shdr))) {
+      for (const auto& s : sh) {
+        if (s.sh_type != SHT_SYMTAB || s.sh_link >= sh.size() || s.sh_entsize != sizeof(Elf64_Sym)) continue;
+        const Elf64_Shdr& st = sh[s.sh_link];
+        std::vector<Elf64_Sym> syms(s.sh_size / sizeof(Elf64_Sym));
+        std::vector<char> str(st.sh_size + 1, '\0');
+        if (!read_at(s.sh_offset, syms.data(), syms.size() * sizeof(Elf64_Sym)) || !read_at(st.sh_offset, str.data(), st.sh_size))
+          break;
+        for (const auto& y : syms)
+          if (ELF64_ST_TYPE(y.st_info) == STT_OBJECT && y.st_name < st.sh_size && std::strcmp(str.data() + y.st_name, name) == 0)
+            value = y.st_value;
+        break;
+      }
+    }
+  }
+  std::fclose(f);
+  return value;
+}
+
+/// The C API of the loaded pybullet module at ``path`` (resolved once per process).
+const Api& api(const std::string& path) {
+  static std::mutex mu;
+  static std::map<std::string, Api> cache;
+  std::lock_guard<std::mutex> lock(mu);
+  auto it = cache.find(path);
+  if (it != cache.end()) return it->second;
+  Api a;
+  void* h = dlopen(path.c_str(), RTLD_LAZY | RTLD_NOLOAD);
+  if (h == nullptr) {
+    a.why = "the pybullet module is not loaded from " + path;
+    return cache[path] = a;
+  }
+  auto sym = [&](auto& fn, const char* name) {
+    fn = reinterpret_cast<std::remove_reference_t<decltype(fn)>>(dlsym(h, name));
+    if (fn == nullptr && a.why.empty()) a.why = std::string("pybullet exports no ") + name;
+  };
+  sym(a.can_submit, "b3CanSubmitCommand");
+  sym(a.submit, "b3SubmitClientCommandAndWaitStatus");
+  sym(a.status_type, "b3GetStatusType");
+  sym(a.num_joints, "b3GetNumJoints");
+  sym(a.init_step, "b3InitStepSimulationCommand");
+  sym(a.init_control, "b3JointControlCommandInit2");
+  sym(a.set_torque, "b3JointControlSetDesiredForceTorque");
+  sym(a.init_state, "b3RequestActualStateCommandInit");
+  sym(a.joint_state, "b3GetJointState");
+  sym(a.init_contacts, "b3InitRequestContactPointInformation");
+  sym(a.filter_a, "b3SetContactFilterBodyA");
+  sym(a.filter_b, "b3SetContactFilterBodyB");
+  sym(a.contacts, "b3GetContactPointInformation");
+  link_map* lm = nullptr;
+  if (a.why.empty() && (dlinfo(h, RTLD_DI_LINKMAP, &lm) != 0 || lm == nullptr)) a.why = "dlinfo failed on pybullet";
+  if (a.why.empty()) {
+    const uint64_t off = elf_symbol(path, "sPhysicsClients1");
+    if (off == 0)
+      a.why = "pybullet's client table (sPhysicsClients1) is not in its symbol table";
+    else
+      a.table = reinterpret_cast<Client*>(lm->l_addr + off);
+  }
+  dlclose(h);  // the module stays loaded: Python holds it
+  return cache[path] = a;
+}
+
+/// pybullet through its C API: the client's handle, the body, the joints' velocity (u) indices.
+class CApi {
+ public:
+  CApi(const b3::Api& api, int client, int body, std::vector<int> joints, std::vector<int> u_index, int torque_mode)
+      : a_(api), id_(client), c_(api.table[client]), body_(body), joints_(std::move(joints)), u_(std::move(u_index)),
+        torque_(torque_mode) {}
+  /// Still pybullet's client ``id`` (pybullet.disconnect clears its table entry and frees the handle).
+  bool alive() const { return a_.table[id_] == c_ && a_.can_submit(c_); }
+  bool apply(const double* tau) {
+    b3::Command cmd = a_.init_control(c_, body_, torque_);
+    for (size_t j = 0; j < u_.size(); ++j) a_.set_torque(cmd, u_[j], tau[j]);
+    a_.submit(c_, cmd);
+    return true;
+  }
+  bool step() { return a_.status_type(a_.submit(c_, a_.init_step(c_))) == b3::kStepCompleted; }
+  bool state(double* q, double* qd) {
+    b3::Status s = a_.submit(c_, a_.init_state(c_, body_));
+    if (a_.status_type(s) != b3::kActualStateCompleted) return false;
+    b3::JointSensorState js;
+    for (size_t j = 0; j < joints_.size(); ++j) {
+      if (!a_.joint_state(c_, s, joints_[j], &js)) return false;
+      q[j] = js.position;
+      qd[j] = js.velocity;
+    }
+    return true;
+  }
+  /// Contact points of the body with itself (robot and tank): -1 on failure, else whether one of them is a
+  /// contact as Physics.contacts counts it (distance <= 0, two links, not an allowed pair).
+  int contacts(const std::set<std::pair<int, int>>& allowed) {
+    b3::Command cmd = a_.init_contacts(c_);
+    a_.filter_a(cmd, body_);
+    a_.filter_b(cmd, body_);
+    if (a_.status_type(a_.submit(c_, cmd)) != b3::kContactsCompleted) return -1;
+    b3::ContactInformation info{0, nullptr};
+    a_.contacts(c_, &info);
+    for (int k = 0; k < info.count; ++k) {
+      const b3::ContactPoint& p = info.points[k];
+      if (p.distance > 0.0 || p.link_a == p.link_b) continue;
+      if (allowed.count({std::min(p.link_a, p.link_b), std::max(p.link_a, p.link_b)})) continue;
+      return 1;
+    }
+    return 0;
+  }
+
+ private:
+  const b3::Api& a_;
+  int id_;
+  b3::Client c_;
+  int body_;
+  std::vector<int> joints_, u_;
+  int torque_;
+};
+}  // namespace b3
 
 py::object call(const py::object& f, const py::tuple& args, const py::dict& kw) {
   PyObject* r = PyObject_Call(f.ptr(), args.ptr(), kw.ptr());
@@ -143,24 +353,11 @@ py::object call(const py::object& f, const py::tuple& args, const py::dict& kw) 
   return py::reinterpret_steal<py::object>(r);
 }
 
-enum Status { DONE = 0, CONTACTS = 1, PYTHON = 2 };
-
-/// The loop: fixed gains and limits, pybullet handles; per run the trajectory and the controller's state.
-class Loop {
+/// pybullet through its Python functions (the fallback): the same commands as Physics.apply / step /
+/// state / contacts, arguments built once (no allocation but the floats), the GIL held.
+class PyApi {
  public:
-  Loop(py::object pb, int body, py::list idx, int client, int64_t dt_ns, Arr p, Arr i, Arr d, Arr i_max, Arr vff,
-       Arr effort_limit, std::shared_ptr<Gravity> gravity)
-      : n_(static_cast<int>(py::len(idx))), dt_ns_(dt_ns), gravity_(std::move(gravity)) {
-    // the gain and limit arrays are held, not copied: the loop reads them as they are at every run
-    for (auto* a : {&p, &i, &d, &i_max, &vff, &effort_limit})
-      if (a->size() != n_) throw std::invalid_argument("gains / limits: wrong size");
-    p_arr_ = p;
-    i_arr_ = i;
-    d_arr_ = d;
-    imax_arr_ = i_max;
-    vff_arr_ = vff;
-    lim_arr_ = effort_limit;
-    if (gravity_ && gravity_->joints() != n_) throw std::invalid_argument("gravity chain: wrong number of joints");
+  PyApi(const py::object& pb, int body, const py::list& idx, int client) : n_(static_cast<int>(py::len(idx))) {
     set_motors_ = pb.attr("setJointMotorControlArray");
     step_ = pb.attr("stepSimulation");
     states_ = pb.attr("getJointStates");
@@ -179,144 +376,411 @@ class Loop {
     motor_kw_["forces"] = forces_;
     motor_kw_["physicsClientId"] = client;
   }
-
-  /// Run up to ``count`` steps from step number ``steps`` and the state (q, qd); ``i_error`` is updated in
-  /// place. Returns (steps done, status, gravity updates, last_time or NaN, contact checks done, q, qd,
-  /// G cache, out (7, n): q_des, qd_des, qdd_des, error, error_dot, tau requested, tau applied), all new arrays.
-  py::tuple run(int count, int64_t steps, double last_time, bool has_last, const Arr& starts, const Arr& ends,
-                const Arr& coefs, const Arr& p1, const Arr& q_in, const Arr& qd_in, Arr i_error, const Arr& g_in,
-                int64_t updates, bool use_i, bool use_vff, bool gravity_on, int64_t gravity_every, int goal,
-                double goal_start, double goal_end, const Arr& path_pos, const Arr& path_vel, int contact_every) {
-    const int n = n_;
-    const py::ssize_t m = starts.size();
-    if (m < 1 || ends.size() != m || coefs.size() != m * n * 6 || p1.size() != m * n)
-      throw std::invalid_argument("trajectory arrays differ in size");
-    if (q_in.size() != n || qd_in.size() != n || g_in.size() != n) throw std::invalid_argument("state: wrong size");
-    const double *st = starts.data(), *en = ends.data(), *C = coefs.data(), *P1 = p1.data();
-    const double *pp = path_pos.data(), *pv = path_vel.size() == n ? path_vel.data() : nullptr;
-    Arr q(n), qd(n), g_cache(n), out(std::vector<py::ssize_t>{7, n});
-    double *Q = q.mutable_data(), *QD = qd.mutable_data(), *G = g_cache.mutable_data(), *O = out.mutable_data();
-    std::copy(q_in.data(), q_in.data() + n, Q);
-    std::copy(qd_in.data(), qd_in.data() + n, QD);
-    std::copy(g_in.data(), g_in.data() + n, G);
-    std::fill(O, O + 7 * n, 0.0);
-    double* IE = mut(i_error, n, "i_error");
-    const double *p_ = p_arr_.data(), *i_ = i_arr_.data(), *d_ = d_arr_.data(), *imax_ = imax_arr_.data(),
-                 *vff_ = vff_arr_.data(), *lim_ = lim_arr_.data();
-    const bool use_i_ = use_i, use_vff_ = use_vff;
-    double *qdes = O, *qddes = O + n, *qdddes = O + 2 * n, *e = O + 3 * n, *ed = O + 4 * n, *tau = O + 5 * n,
-           *tap = O + 6 * n;
-    if (gravity_on && !gravity_) throw std::invalid_argument("gravity on without a chain");
-    int done = 0, checks = 0;
-    Status status = DONE;
-    for (; done < count; ++done) {
-      const double now = static_cast<double>(steps * dt_ns_) * 1e-9;
-      const double dt = has_last ? now - last_time : 0.0;
-      // Trajectory.sample: the last segment starting at or before now (the first before any)
-      py::ssize_t k = std::upper_bound(st, st + m, now) - st - 1;
-      if (k < 0) k = 0;
-      const double t0 = st[k], t1 = en[k];
-      const double* c = C + k * n * 6;
-      if (t1 <= t0 || now < t0 || now >= t1) {
-        const bool before = t1 <= t0 || now < t0;
-        for (int j = 0; j < n; ++j) {
-          qdes[j] = before ? c[6 * j] : P1[k * n + j];
-          qddes[j] = qdddes[j] = 0.0;
-        }
-      } else {
-        const double s = now - t0, s2 = s * s, s3 = s2 * s, s4 = s2 * s2, s5 = s4 * s;
-        for (int j = 0; j < n; ++j) {
-          const double* a = c + 6 * j;
-          qdes[j] = a[0] + a[1] * s + a[2] * s2 + a[3] * s3 + a[4] * s4 + a[5] * s5;
-          qddes[j] = a[1] + a[2] * (2.0 * s) + a[3] * (3.0 * s2) + a[4] * (4.0 * s3) + a[5] * (5.0 * s4);
-          qdddes[j] = a[2] * 2.0 + a[3] * (6.0 * s) + a[4] * (12.0 * s2) + a[5] * (20.0 * s3);
-        }
-      }
-      for (int j = 0; j < n; ++j) {
-        e[j] = qdes[j] - Q[j];
-        ed[j] = qddes[j] - QD[j];
-      }
-      if (goal) {  // JointTrajectoryController._check_goal: the path phase only; the rest is Python's
-        if (now >= goal_end) {
-          status = PYTHON;
-          break;
-        }
-        if (now >= goal_start) {
-          bool bad = false;
-          for (int j = 0; j < n; ++j)
-            bad = bad || std::abs(e[j]) > pp[j] || (pv != nullptr && std::abs(ed[j]) > pv[j]);
-          if (bad) {
-            status = PYTHON;
-            break;
-          }
-        }
-      }
-      last_time = now;
-      has_last = true;
-      // EffortAdapter.update: PID (+ velocity feed-forward) (+ G(q))
-      for (int j = 0; j < n; ++j) tau[j] = p_[j] * e[j] + d_[j] * ed[j];
-      if (use_i_ && dt > 0.0) {
-        for (int j = 0; j < n; ++j) {
-          IE[j] += dt * e[j];
-          tau[j] += std::min(std::max(i_[j] * IE[j], -imax_[j]), imax_[j]);
-        }
-      }
-      if (use_vff_)
-        for (int j = 0; j < n; ++j) tau[j] = tau[j] + vff_[j] * qddes[j];
-      if (gravity_on) {
-        if (updates % gravity_every == 0) gravity_->compute(Q, G);
-        ++updates;
-        for (int j = 0; j < n; ++j) tau[j] = tau[j] + G[j];
-      }
-      // Physics.apply, step, state: CPython calls with arguments built once (no allocation but the floats)
-      for (int j = 0; j < n; ++j) {
-        tap[j] = std::min(std::max(tau[j], -lim_[j]), lim_[j]);
-        PyObject* f = PyFloat_FromDouble(tap[j]);
-        if (f == nullptr) throw py::error_already_set();
-        PyList_SetItem(forces_.ptr(), j, f);  // steals f, releases the previous float
-      }
-      call(set_motors_, motor_args_, motor_kw_);
-      call(step_, step_args_, empty_kw_);
-      ++steps;
-      {
-        py::object s = call(states_, states_args_, empty_kw_);
-        if (!PyTuple_Check(s.ptr()) || PyTuple_GET_SIZE(s.ptr()) != n) throw std::runtime_error("getJointStates: bad result");
-        for (int j = 0; j < n; ++j) {
-          PyObject* sj = PyTuple_GET_ITEM(s.ptr(), j);
-          Q[j] = PyFloat_AsDouble(PyTuple_GetItem(sj, 0));
-          QD[j] = PyFloat_AsDouble(PyTuple_GetItem(sj, 1));
-        }
-        if (PyErr_Occurred()) throw py::error_already_set();
-      }
-      if (steps % contact_every == 0) {
-        ++checks;
-        py::object pts = call(contacts_, contact_args_, kw_);
-        if (!pts.is_none() && PyObject_Length(pts.ptr()) > 0) {
-          ++done;
-          status = CONTACTS;
-          break;
-        }
-      }
+  bool apply(const double* tau) {
+    for (int j = 0; j < n_; ++j) {
+      PyObject* f = PyFloat_FromDouble(tau[j]);
+      if (f == nullptr) throw py::error_already_set();
+      PyList_SetItem(forces_.ptr(), j, f);  // steals f, releases the previous float
     }
-    return py::make_tuple(done, static_cast<int>(status), updates, has_last ? last_time : NAN, checks, q, qd, g_cache,
-                          out);
+    call(set_motors_, motor_args_, motor_kw_);
+    return true;
+  }
+  bool step() {
+    call(step_, step_args_, empty_kw_);
+    return true;
+  }
+  bool state(double* q, double* qd) {
+    py::object s = call(states_, states_args_, empty_kw_);
+    if (!PyTuple_Check(s.ptr()) || PyTuple_GET_SIZE(s.ptr()) != n_) return false;
+    for (int j = 0; j < n_; ++j) {
+      PyObject* sj = PyTuple_GET_ITEM(s.ptr(), j);
+      q[j] = PyFloat_AsDouble(PyTuple_GetItem(sj, 0));
+      qd[j] = PyFloat_AsDouble(PyTuple_GetItem(sj, 1));
+    }
+    if (PyErr_Occurred()) throw py::error_already_set();
+    return true;
+  }
+  int contacts(const std::set<std::pair<int, int>>& allowed) {
+    py::object pts = call(contacts_, contact_args_, kw_);
+    if (pts.is_none()) return 0;
+    for (const py::handle p : pts) {
+      const auto t = py::reinterpret_borrow<py::tuple>(p);
+      const int la = t[3].cast<int>(), lb = t[4].cast<int>();
+      if (t[8].cast<double>() > 0.0 || la == lb) continue;
+      if (allowed.count({std::min(la, lb), std::max(la, lb)})) continue;
+      return 1;
+    }
+    return 0;
   }
 
  private:
   int n_;
-  int64_t dt_ns_;
-  std::shared_ptr<Gravity> gravity_;
-  Arr p_arr_, i_arr_, d_arr_, imax_arr_, vff_arr_, lim_arr_;
   py::object set_motors_, step_, states_, contacts_;
   py::tuple motor_args_, states_args_, step_args_, contact_args_;
   py::dict kw_, motor_kw_, empty_kw_;
   py::list forces_;
 };
 
+// ---------------------------------------------------------------------------------------------- the loop
+/// Trajectory.sample at ``now``: the last segment starting at or before now (the first before any) of the
+/// window (starts, ends (m), coefficients (m, n, 6), end positions p1 (m, n)); desired position, velocity,
+/// acceleration into p, v, a.
+void sample_desired(const double* st, const double* en, const double* C, const double* P1, py::ssize_t m, int n,
+                    double now, double* qdes, double* qddes, double* qdddes) {
+  py::ssize_t k = std::upper_bound(st, st + m, now) - st - 1;
+  if (k < 0) k = 0;
+  const double t0 = st[k], t1 = en[k];
+  const double* c = C + k * n * 6;
+  if (t1 <= t0 || now < t0 || now >= t1) {
+    const bool before = t1 <= t0 || now < t0;
+    for (int j = 0; j < n; ++j) {
+      qdes[j] = before ? c[6 * j] : P1[k * n + j];
+      qddes[j] = qdddes[j] = 0.0;
+    }
+  } else {
+    const double s = now - t0, s2 = s * s, s3 = s2 * s, s4 = s2 * s2, s5 = s4 * s;
+    for (int j = 0; j < n; ++j) {
+      const double* a = c + 6 * j;
+      qdes[j] = a[0] + a[1] * s + a[2] * s2 + a[3] * s3 + a[4] * s4 + a[5] * s5;
+      qddes[j] = a[1] + a[2] * (2.0 * s) + a[3] * (3.0 * s2) + a[4] * (4.0 * s3) + a[5] * (5.0 * s4);
+      qdddes[j] = a[2] * 2.0 + a[3] * (6.0 * s) + a[4] * (12.0 * s2) + a[5] * (20.0 * s3);
+    }
+  }
+}
+
+enum Status { DONE = 0, CONTACTS = 1, PYTHON = 2, FAILED = 3 };
+enum GoalMode { NO_GOAL = 0, GOAL = 1 };
+
+/// One batch's inputs and outputs as raw pointers (taken with the GIL held, used without it).
+struct Batch {
+  int count;
+  int64_t steps;
+  double last_time;
+  bool has_last;
+  // trajectory window
+  const double *st, *en, *C, *P1;
+  py::ssize_t m;
+  // state (in: measured q, qd; out: after the last step done) and the adapter's
+  double *Q, *QD, *IE, *G, *O;
+  int64_t updates;
+  bool use_i, use_vff, gravity_on;
+  int64_t gravity_every;
+  // the active goal: path phase [goal_start, goal_end), then the goal phase (bounds, goal_time, joints done)
+  bool goal;
+  double goal_start, goal_end, goal_time;
+  const double *path_pos, *path_vel, *goal_pos, *goal_vel;
+  bool* joints_done;
+  int contact_every;
+  // per-step records (execute): every ``every`` steps of the run and at its step ``k_last``
+  bool record;
+  int64_t k, k_last, every, row, rows;
+  double t0;
+  double *rt, *rq, *rqd, *rtau, *rqdes, *rqddes;
+  bool *rsat, *sat;
+  // results
+  int done = 0, checks = 0;
+  Status status = DONE;
+};
+
+/// The loop: fixed gains and limits, pybullet; per run the trajectory and the controller's state.
+class Loop {
+ public:
+  Loop(py::object pb, int body, py::list idx, py::list u_index, int client, int64_t dt_ns, Arr p, Arr i, Arr d,
+       Arr i_max, Arr vff, Arr effort_limit, std::shared_ptr<Gravity> gravity, py::list allowed, bool use_capi)
+      : n_(static_cast<int>(py::len(idx))), dt_ns_(dt_ns), gravity_(std::move(gravity)), py_(pb, body, idx, client) {
+    // the gain and limit arrays are held, not copied: the loop reads them as they are at every run
+    for (auto* a : {&p, &i, &d, &i_max, &vff, &effort_limit})
+      if (a->size() != n_) throw std::invalid_argument("gains / limits: wrong size");
+    if (static_cast<int>(py::len(u_index)) != n_) throw std::invalid_argument("u_index: wrong size");
+    p_arr_ = p;
+    i_arr_ = i;
+    d_arr_ = d;
+    imax_arr_ = i_max;
+    vff_arr_ = vff;
+    lim_arr_ = effort_limit;
+    if (gravity_ && gravity_->joints() != n_) throw std::invalid_argument("gravity chain: wrong number of joints");
+    for (const py::handle pr : allowed) {
+      const auto t = py::reinterpret_borrow<py::tuple>(pr);
+      const int a = t[0].cast<int>(), b = t[1].cast<int>();
+      allowed_.insert({std::min(a, b), std::max(a, b)});
+    }
+    if (!use_capi) {
+      why_ = "not requested";
+      return;
+    }
+    const b3::Api& a = b3::api(pb.attr("__file__").cast<std::string>());
+    why_ = a.why;
+    if (!why_.empty()) return;
+    if (client < 0 || client >= b3::kMaxClients || a.table[client] == nullptr || !a.can_submit(a.table[client])) {
+      why_ = "no pybullet client " + std::to_string(client) + " in its table";
+      return;
+    }
+    const b3::Client c = a.table[client];
+    // the handle is the client's: the same number of joints and the same state as pybullet's own answers
+    const int nj = pb.attr("getNumJoints")(body, py::arg("physicsClientId") = client).cast<int>();
+    if (a.num_joints(c, body) != nj) {
+      why_ = "the handle found for client " + std::to_string(client) + " is not pybullet's";
+      return;
+    }
+    std::vector<int> joints, u;
+    for (int j = 0; j < n_; ++j) {
+      joints.push_back(idx[j].cast<int>());
+      u.push_back(u_index[j].cast<int>());
+    }
+    auto capi = std::make_unique<b3::CApi>(a, client, body, joints, u, pb.attr("TORQUE_CONTROL").cast<int>());
+    std::vector<double> q(n_), qd(n_);
+    py::tuple ref = pb.attr("getJointStates")(body, idx, py::arg("physicsClientId") = client);
+    if (!capi->state(q.data(), qd.data())) {
+      why_ = "the C API's state request failed";
+      return;
+    }
+    for (int j = 0; j < n_; ++j) {
+      const auto sj = ref[j].cast<py::tuple>();
+      if (sj[0].cast<double>() != q[j] || sj[1].cast<double>() != qd[j]) {
+        why_ = "the C API's joint states differ from pybullet's";
+        return;
+      }
+    }
+    capi_ = std::move(capi);
+  }
+
+  bool capi() const { return capi_ != nullptr; }
+  std::string capi_reason() const { return why_; }
+
+  /// Run up to ``count`` steps from step number ``steps`` and the state (q, qd); the PID's ``i_error``, the
+  /// goal's ``joints_done`` and the record's buffers are updated in place. Returns (steps done, status, gravity
+  /// updates, last_time or NaN, contact checks done, q, qd, G cache, out (7, n): q_des, qd_des, qdd_des,
+  /// error, error_dot, tau requested, tau applied, record row), arrays new.
+  py::tuple run(int count, int64_t steps, double last_time, bool has_last, const Arr& starts, const Arr& ends,
+                const Arr& coefs, const Arr& p1, const Arr& q_in, const Arr& qd_in, Arr i_error, const Arr& g_in,
+                int64_t updates, bool use_i, bool use_vff, bool gravity_on, int64_t gravity_every, bool goal,
+                double goal_start, double goal_end, const Arr& path_pos, const Arr& path_vel, double goal_time,
+                const Arr& goal_pos, const Arr& goal_vel, py::object joints_done, int contact_every, py::object record) {
+    const int n = n_;
+    const py::ssize_t m = starts.size();
+    if (m < 1 || ends.size() != m || coefs.size() != m * n * 6 || p1.size() != m * n)
+      throw std::invalid_argument("trajectory arrays differ in size");
+    if (q_in.size() != n || qd_in.size() != n || g_in.size() != n) throw std::invalid_argument("state: wrong size");
+    if (gravity_on && !gravity_) throw std::invalid_argument("gravity on without a chain");
+    if (gravity_every < 1 || contact_every < 1) throw std::invalid_argument("gravity_every, contact_every must be >= 1");
+    Arr q(n), qd(n), g_cache(n), out(std::vector<py::ssize_t>{7, n});
+    Batch b;
+    b.count = count;
+    b.steps = steps;
+    b.last_time = last_time;
+    b.has_last = has_last;
+    b.st = starts.data();
+    b.en = ends.data();
+    b.C = coefs.data();
+    b.P1 = p1.data();
+    b.m = m;
+    b.Q = q.mutable_data();
+    b.QD = qd.mutable_data();
+    b.G = g_cache.mutable_data();
+    b.O = out.mutable_data();
+    std::copy(q_in.data(), q_in.data() + n, b.Q);
+    std::copy(qd_in.data(), qd_in.data() + n, b.QD);
+    std::copy(g_in.data(), g_in.data() + n, b.G);
+    std::fill(b.O, b.O + 7 * n, 0.0);
+    b.IE = mut(i_error, n, "i_error");
+    b.updates = updates;
+    b.use_i = use_i;
+    b.use_vff = use_vff;
+    b.gravity_on = gravity_on;
+    b.gravity_every = gravity_every;
+    b.goal = goal;
+    b.goal_start = goal_start;
+    b.goal_end = goal_end;
+    b.goal_time = goal_time;
+    b.path_pos = b.path_vel = b.goal_pos = b.goal_vel = nullptr;
+    b.joints_done = nullptr;
+    BArr done_arr;
+    if (goal) {
+      if (path_pos.size() != n || goal_pos.size() != n) throw std::invalid_argument("goal bounds: wrong size");
+      b.path_pos = path_pos.data();
+      b.path_vel = path_vel.size() == n ? path_vel.data() : nullptr;
+      b.goal_pos = goal_pos.data();
+      b.goal_vel = goal_vel.size() == n ? goal_vel.data() : nullptr;
+      done_arr = joints_done.cast<BArr>();  // in place: a bool array, not a converted copy
+      if (done_arr.size() != n || !done_arr.writeable()) throw std::invalid_argument("joints_done: (n,) writeable bool");
+      b.joints_done = done_arr.mutable_data();
+    }
+    b.contact_every = contact_every;
+    b.record = !record.is_none();
+    std::vector<Arr> rec;
+    std::vector<BArr> rec_b;
+    if (b.record) {
+      // (t (R,), q, qd, tau, q_des, qd_des (R, n), sat (R, n) bool, sat_acc (n,) bool, row, k, k_last, every, t0)
+      auto r = record.cast<py::tuple>();
+      if (r.size() != 13) throw std::invalid_argument("record: 13 fields");
+      for (int f = 0; f < 6; ++f) rec.push_back(r[f].cast<Arr>());
+      rec_b.push_back(r[6].cast<BArr>());
+      rec_b.push_back(r[7].cast<BArr>());
+      b.row = r[8].cast<int64_t>();
+      b.k = r[9].cast<int64_t>();
+      b.k_last = r[10].cast<int64_t>();
+      b.every = r[11].cast<int64_t>();
+      b.t0 = r[12].cast<double>();
+      b.rows = rec[0].size();
+      for (int f = 1; f < 6; ++f)
+        if (rec[f].size() != b.rows * n) throw std::invalid_argument("record buffers differ in size");
+      if (rec_b[0].size() != b.rows * n || rec_b[1].size() != n || b.every < 1)
+        throw std::invalid_argument("record: saturation buffers or every");
+      for (auto& a : rec)
+        if (!a.writeable()) throw std::invalid_argument("record buffers must be writeable float arrays");
+      b.rt = rec[0].mutable_data();
+      b.rq = rec[1].mutable_data();
+      b.rqd = rec[2].mutable_data();
+      b.rtau = rec[3].mutable_data();
+      b.rqdes = rec[4].mutable_data();
+      b.rqddes = rec[5].mutable_data();
+      b.rsat = rec_b[0].mutable_data();
+      b.sat = rec_b[1].mutable_data();
+    }
+    if (capi_) {
+      if (!capi_->alive()) throw std::runtime_error("pybullet: the loop's physics client is not connected");
+      py::gil_scoped_release nogil;  // no other thread may use this client meanwhile (the Simulator's rule)
+      steps_(*capi_, b);
+    } else {
+      steps_(py_, b);
+    }
+    if (b.status == FAILED) throw std::runtime_error("pybullet: a command failed in the compiled loop");
+    return py::make_tuple(b.done, static_cast<int>(b.status), b.updates, b.has_last ? b.last_time : NAN, b.checks, q,
+                          qd, g_cache, out, b.record ? b.row : 0);
+  }
+
+ private:
+  /// The steps: exactly the Python reference's operations in its order (see agsim_sim.sim).
+  template <class Api>
+  void steps_(Api& api, Batch& b) {
+    const int n = n_;
+    const double *p_ = p_arr_.data(), *i_ = i_arr_.data(), *d_ = d_arr_.data(), *imax_ = imax_arr_.data(),
+                 *vff_ = vff_arr_.data(), *lim_ = lim_arr_.data();
+    double *qdes = b.O, *qddes = b.O + n, *qdddes = b.O + 2 * n, *e = b.O + 3 * n, *ed = b.O + 4 * n,
+           *tau = b.O + 5 * n, *tap = b.O + 6 * n;
+    double* Q = b.Q;
+    double* QD = b.QD;
+    std::vector<char> bad_goal(n);
+    for (; b.done < b.count; ++b.done) {
+      const double now = static_cast<double>(b.steps * dt_ns_) * 1e-9;
+      const double dt = b.has_last ? now - b.last_time : 0.0;
+      sample_desired(b.st, b.en, b.C, b.P1, b.m, n, now, qdes, qddes, qdddes);
+      for (int j = 0; j < n; ++j) {
+        e[j] = qdes[j] - Q[j];
+        ed[j] = qddes[j] - QD[j];
+      }
+      if (b.goal) {  // JointTrajectoryController._check_goal
+        if (now < b.goal_end) {
+          if (now >= b.goal_start) {  // path phase: a violation is Python's (its message, the stop)
+            bool bad = false;
+            for (int j = 0; j < n; ++j)
+              bad = bad || std::abs(e[j]) > b.path_pos[j] || (b.path_vel != nullptr && std::abs(ed[j]) > b.path_vel[j]);
+            if (bad) {
+              b.status = PYTHON;
+              break;
+            }
+          }
+        } else {  // goal phase: joints inside the goal tolerances are done; the step that ends the goal is Python's
+          bool any_bad = false, all_done = true;
+          for (int j = 0; j < n; ++j) {
+            bad_goal[j] = std::abs(e[j]) > b.goal_pos[j] || (b.goal_vel != nullptr && std::abs(ed[j]) > b.goal_vel[j]);
+            any_bad = any_bad || bad_goal[j];
+            all_done = all_done && (b.joints_done[j] || !bad_goal[j]);
+          }
+          if ((any_bad && now >= b.goal_end + b.goal_time) || all_done) {
+            b.status = PYTHON;
+            break;
+          }
+          for (int j = 0; j < n; ++j) b.joints_done[j] = b.joints_done[j] || !bad_goal[j];
+        }
+      }
+      b.last_time = now;
+      b.has_last = true;
+      // EffortAdapter.update: PID (+ velocity feed-forward) (+ G(q))
+      for (int j = 0; j < n; ++j) tau[j] = p_[j] * e[j] + d_[j] * ed[j];
+      if (b.use_i && dt > 0.0) {
+        for (int j = 0; j < n; ++j) {
+          b.IE[j] += dt * e[j];
+          tau[j] += std::min(std::max(i_[j] * b.IE[j], -imax_[j]), imax_[j]);
+        }
+      }
+      if (b.use_vff)
+        for (int j = 0; j < n; ++j) tau[j] = tau[j] + vff_[j] * qddes[j];
+      if (b.gravity_on) {
+        if (b.updates % b.gravity_every == 0) gravity_->compute(Q, b.G);
+        ++b.updates;
+        for (int j = 0; j < n; ++j) tau[j] = tau[j] + b.G[j];
+      }
+      // Physics.apply (clamped to the efforts), step, state
+      for (int j = 0; j < n; ++j) tap[j] = std::min(std::max(tau[j], -lim_[j]), lim_[j]);
+      if (!api.apply(tap) || !api.step()) {
+        b.status = FAILED;
+        break;
+      }
+      ++b.steps;
+      if (!api.state(Q, QD)) {
+        b.status = FAILED;
+        ++b.done;
+        break;
+      }
+      bool contact = false;
+      if (b.steps % b.contact_every == 0) {
+        ++b.checks;
+        const int c = api.contacts(allowed_);
+        if (c < 0) {
+          b.status = FAILED;
+          ++b.done;
+          break;
+        }
+        contact = c > 0;
+      }
+      if (b.record && !record_(b, tau, tap, qdes, qddes)) {
+        b.status = FAILED;
+        ++b.done;
+        break;
+      }
+      if (contact) {
+        ++b.done;
+        b.status = CONTACTS;
+        break;
+      }
+    }
+  }
+
+  /// agsim_sim.sim.StepRecord.after_step for a step of the loop (which never ends a goal).
+  bool record_(Batch& b, const double* tau, const double* tap, const double* qdes, const double* qddes) {
+    const int n = n_;
+    const double* lim = lim_arr_.data();
+    ++b.k;
+    for (int j = 0; j < n; ++j) b.sat[j] = b.sat[j] || std::abs(tau[j]) > lim[j];
+    if (b.k % b.every != 0 && b.k < b.k_last) return true;
+    if (b.row >= b.rows) return false;  // cannot happen with the capacity StepRecord allocates
+    const int64_t r = b.row++;
+    b.rt[r] = static_cast<double>(b.steps * dt_ns_) * 1e-9 - b.t0;
+    std::copy(b.Q, b.Q + n, b.rq + r * n);
+    std::copy(b.QD, b.QD + n, b.rqd + r * n);
+    std::copy(tap, tap + n, b.rtau + r * n);
+    std::copy(qdes, qdes + n, b.rqdes + r * n);
+    std::copy(qddes, qddes + n, b.rqddes + r * n);
+    std::copy(b.sat, b.sat + n, b.rsat + r * n);
+    std::fill(b.sat, b.sat + n, false);
+    return true;
+  }
+
+  int n_;
+  int64_t dt_ns_;
+  std::shared_ptr<Gravity> gravity_;
+  Arr p_arr_, i_arr_, d_arr_, imax_arr_, vff_arr_, lim_arr_;
+  std::set<std::pair<int, int>> allowed_;
+  PyApi py_;
+  std::unique_ptr<b3::CApi> capi_;
+  std::string why_;
+};
+
 }  // namespace
 
 PYBIND11_MODULE(_loop, m) {
-  m.doc() = "The Simulator's per-step loop compiled (C++17, orocos KDL): see agsim_sim.sim";
+  m.doc() = "The Simulator's per-step loop compiled (C++17, orocos KDL, pybullet's C API): see agsim_sim.sim";
   m.attr("DONE") = static_cast<int>(DONE);
   m.attr("CONTACTS") = static_cast<int>(CONTACTS);
   m.attr("PYTHON") = static_cast<int>(PYTHON);
@@ -327,11 +791,16 @@ PYBIND11_MODULE(_loop, m) {
       .def("finish", &Gravity::finish)
       .def_property_readonly("joints", &Gravity::joints)
       .def("__call__", &Gravity::call, py::arg("q"), py::arg("kdl") = false,
-           "G(q) (n,): the closed form, or KDL's ChainDynParam::JntToGravity when kdl is true");
+           "G(q) (n,): the closed form, or KDL's ChainDynParam::JntToGravity when kdl is true")
+      .def("tip_positions", &Gravity::tip_positions, py::arg("Q"),
+           "tip positions (m, 3) of joint vectors Q (m, n) by KDL's ChainFkSolverPos_recursive");
   py::class_<Loop>(m, "Loop")
-      .def(py::init<py::object, int, py::list, int, int64_t, Arr, Arr, Arr, Arr, Arr, Arr, std::shared_ptr<Gravity>>(),
-           py::arg("pb"), py::arg("body"), py::arg("idx"), py::arg("client"), py::arg("dt_ns"), py::arg("p"),
-           py::arg("i"), py::arg("d"), py::arg("i_max"), py::arg("velocity_ff"), py::arg("effort_limit"),
-           py::arg("gravity"))
+      .def(py::init<py::object, int, py::list, py::list, int, int64_t, Arr, Arr, Arr, Arr, Arr, Arr,
+                    std::shared_ptr<Gravity>, py::list, bool>(),
+           py::arg("pb"), py::arg("body"), py::arg("idx"), py::arg("u_index"), py::arg("client"), py::arg("dt_ns"),
+           py::arg("p"), py::arg("i"), py::arg("d"), py::arg("i_max"), py::arg("velocity_ff"),
+           py::arg("effort_limit"), py::arg("gravity"), py::arg("allowed"), py::arg("capi") = true)
+      .def_property_readonly("capi", &Loop::capi, "whether the steps call pybullet's C API (the GIL released)")
+      .def_property_readonly("capi_reason", &Loop::capi_reason, "why not, when they do not")
       .def("run", &Loop::run);
 }

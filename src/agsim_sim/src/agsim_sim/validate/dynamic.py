@@ -31,7 +31,8 @@ def _tolerances(model):
 
 
 def _simulator(opt, water, kw):
-    """A fresh simulator at t = 0 (so disturbance times count from the plan's start)."""
+    """A fresh simulator at t = 0 (so disturbance times count from the plan's start); its pybullet world
+    from the thread's pool, restored to the state it was built in (physics.Physics.pooled)."""
     from agsim_sim.sim import Simulator
     wp = False
     if water is True:
@@ -39,7 +40,7 @@ def _simulator(opt, water, kw):
         wp = WaterParams.load(enabled=True)
     elif water:
         wp = water   # an agsim_sim.water.WaterParams
-    return Simulator(gravity=opt.gravity, dt=opt.sim_dt, water=wp, **kw)
+    return Simulator(gravity=opt.gravity, dt=opt.sim_dt, water=wp, pooled=True, **kw)
 
 
 def dynamic_check(rep, model, plan, opt):
@@ -101,7 +102,7 @@ def dynamic_check(rep, model, plan, opt):
     tau = np.asarray(res.tau)[:, perm]
     sat = np.asarray(res.torque_saturated)[:, perm]
     ee = np.asarray(res.ee)
-    ee_des = np.array([model.fk(x) for x in q_des])
+    ee_des = sim.ee_positions(q_des) if sim.model is model else np.array([model.fk(x) for x in q_des])
     err = q - q_des
     e_max, e_rms = np.abs(err).max(axis=0), np.sqrt((err ** 2).mean(axis=0))
     ee_err = np.linalg.norm(ee - ee_des, axis=1)
