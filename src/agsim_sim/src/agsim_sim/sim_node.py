@@ -31,6 +31,7 @@ deserialises the goal's objects (measured by ``rosrun agsim_sim bench``).
 import gc
 import math
 import queue
+import struct
 import threading
 import time
 
@@ -76,6 +77,35 @@ def _point(pos, vel=None, acc=None):
     if acc is not None:
         p.accelerations = acc.tolist()
     return p
+
+
+_U32 = struct.Struct("<I")
+_HEADER = struct.Struct("<4I")     # std_msgs/Header: seq, stamp secs, nsecs, frame_id length
+
+
+class JointStateOut(JointState):
+    """The node's sensor_msgs/JointState: the joint names serialised once, the arrays (numpy, set per message)
+    packed at once; the bytes on the wire are genpy's serialisation of the same message (tested). No __slots__ of
+    its own: genpy reads the message's fields from ``__slots__``."""
+
+    def __init__(self, names):
+        super().__init__(name=list(names))
+        parts = [_U32.pack(len(self.name))]
+        for nm in self.name:
+            b = nm.encode("utf-8")
+            parts += [_U32.pack(len(b)), b]
+        self._names = b"".join(parts)
+
+    def serialize(self, buff):
+        h = self.header
+        fid = h.frame_id.encode("utf-8")
+        buff.write(_HEADER.pack(h.seq, h.stamp.secs, h.stamp.nsecs, len(fid)))
+        buff.write(fid)
+        buff.write(self._names)
+        for a in (self.position, self.velocity, self.effort):
+            a = np.ascontiguousarray(a, dtype="<f8")
+            buff.write(_U32.pack(a.size))
+            buff.write(a.tobytes())
 
 
 class SimNode:
@@ -134,7 +164,7 @@ class SimNode:
         self.pub_js = rospy.Publisher("/joint_states", JointState, queue_size=qs)
         self.pub_state = rospy.Publisher(f"/{self.ns}/state", JointTrajectoryControllerState, queue_size=10)
         self.pub_contacts = rospy.Publisher("/sim/contacts", Contacts, queue_size=10)
-        self._js = JointState(name=list(self.names))
+        self._js = JointStateOut(self.names)
         self._clock = Clock()
         rospy.Subscriber(f"/{self.ns}/command", JointTrajectoryMsg, self._on_command, queue_size=10)
         self.action = actionlib.ActionServer(f"/{self.ns}/follow_joint_trajectory", FollowJointTrajectoryAction,
@@ -421,18 +451,21 @@ class SimNode:
                 self.feedback_every - s % self.feedback_every)
         sim.step(k)
         s = sim.steps
+        stamp = None
         w = time.monotonic()
         if w - self._clock_wall >= self.clock_wall_period:
             self._clock_wall = w
-            self._publish_clock()
+            stamp = self._stamp()
+            self._publish_clock(stamp)
         if s % self.js_every == 0:
-            self._publish_joint_states()
-            self._publish_contacts()
-            self.wrenches.publish(self._stamp())
+            stamp = self._stamp() if stamp is None else stamp
+            self._publish_joint_states(stamp)
+            self._publish_contacts(stamp)
+            self.wrenches.publish(stamp)
         if s % self.state_every == 0:
-            self._publish_state()
+            self._publish_state(stamp)
         if s % self.feedback_every == 0:
-            self._publish_feedback()
+            self._publish_feedback(stamp)
         return k
 
     def _stamp(self):
@@ -440,8 +473,8 @@ class SimNode:
         ns = self.sim.t_ns
         return rospy.Time(ns // 1000000000, ns % 1000000000)
 
-    def _publish_clock(self):
-        now = self._stamp()
+    def _publish_clock(self, now=None):
+        now = self._stamp() if now is None else now
         self._clock.clock = now
         if self.sim_time:
             _set_rostime(now)
@@ -453,42 +486,42 @@ class SimNode:
         self._publish_state()
         self._publish_contacts()
 
-    def _publish_joint_states(self):
+    def _publish_joint_states(self, stamp=None):
         js = self._js
-        js.header.stamp = self._stamp()
-        js.position = self.sim.q.tolist()
-        js.velocity = self.sim.qd.tolist()
-        js.effort = self.sim.physics.tau.tolist()
+        js.header.stamp = self._stamp() if stamp is None else stamp
+        js.position, js.velocity, js.effort = self.sim.q, self.sim.qd, self.sim.physics.tau    # JointStateOut packs
         self.pub_js.publish(js)
 
-    def _fill_state(self, m):
+    def _fill_state(self, m, stamp=None):
         """Stamp, joint names and desired / actual / error of the controller, into a state or feedback
         message; desired is sampled at the stamp, the time of the measured state."""
         q_des, qd_des, qdd_des = self.sim.controller.desired(self.sim.t)
-        m.header.stamp = self._stamp()
+        m.header.stamp = self._stamp() if stamp is None else stamp
         m.joint_names = list(self.names)
         m.desired = _point(q_des, qd_des, qdd_des)
         m.actual = _point(self.sim.q, self.sim.qd)
         m.error = _point(q_des - self.sim.q, qd_des - self.sim.qd)
         return m
 
-    def _publish_state(self):
-        self.pub_state.publish(self._fill_state(JointTrajectoryControllerState()))
+    def _publish_state(self, stamp=None):
+        if self.pub_state.get_num_connections() == 0:
+            return      # not latched: a message nobody subscribes to is dropped, so it is not built
+        self.pub_state.publish(self._fill_state(JointTrajectoryControllerState(), stamp))
 
-    def _publish_feedback(self):
+    def _publish_feedback(self, stamp=None):
         """Action feedback (desired, actual, error) of the active goal, at action_monitor_rate."""
         goal = self.sim.controller.goal
         gh = getattr(goal, "handle", None) if goal is not None else None
         if gh is None:
             return
-        gh.publish_feedback(self._fill_state(FollowJointTrajectoryFeedback()))
+        gh.publish_feedback(self._fill_state(FollowJointTrajectoryFeedback(), stamp))
 
-    def _publish_contacts(self):
+    def _publish_contacts(self, stamp=None):
         cs = self.sim.contacts
         if not cs and not self.contacts_published:
             return
         m = Contacts()
-        m.header.stamp = self._stamp()
+        m.header.stamp = self._stamp() if stamp is None else stamp
         m.header.frame_id = "world"
         for a, b, depth, pos in cs:
             c = Contact(link_a=a, link_b=b, depth=depth)
