@@ -5,6 +5,10 @@ Figures, all measured in the same run:
 2. the ROS-free Simulator loop (JTC + gravity compensation + contacts) while a trajectory runs, compiled
    (agsim_sim._loop, the default) and the Python reference loop, with a per-call profile of one step's
    parts (pybullet's own calls, the controller, G(q));
+2b. the ROS-free executor (agsim_sim.execute.execute_trajectory: a 10 s plan, records every 10 steps) in
+   batches of the compiled loop (pybullet's C API, and its Python functions), beside the bare loop;
+2c. the validator's dynamic verdict of that 10 s plan (execute in the ROS-free simulator, judged), beside
+   the bare loop over the same simulated time;
 3. the sim node (real process, real_time_factor 0, use_sim_time, /clock, /joint_states at 50 Hz)
    with robot_state_publisher subscribed, executing trajectories; sim time read while paused
    (/sim/pause + /sim/step 0), so the measurement subscribes to nothing;
@@ -35,6 +39,9 @@ from agsim_sim.hardware_adapter import GravityCompensation  # noqa: E402
 from agsim_sim.sim import Simulator, compiled_available, compiled_gravity  # noqa: E402
 from agsim_sim.trajectory import JointTrajectory  # noqa: E402
 
+# the node's script beside this folder (src/agsim_sim/bench -> src/agsim_sim/scripts)
+SIM_NODE = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scripts", "sim_node"))
+
 
 def bare_rtf(seconds):
     """Real-time factor of stepping pybullet alone (the robot holding, motors off)."""
@@ -48,6 +55,42 @@ def bare_rtf(seconds):
     rtf = n * sim.dt / (time.perf_counter() - w), n * sim.dt / max(time.process_time() - c, 1e-9)
     sim.close()
     return rtf
+
+
+def plan_10s(model, q_goal):
+    """The 10 s plan of 2b / 2c: minimum jerk from the thesis start to its goal (51 quintic points)."""
+    return min_jerk(model.config.named_states["thesis_start"], q_goal, 10.0, 51)
+
+
+def executor_rtf(model, q_goal, capi=True):
+    """(sim seconds per wall second, per CPU second) of execute_trajectory on the 10 s plan."""
+    t, p, v, a = plan_10s(model, q_goal)
+    sim = Simulator(model=model, pooled=True, pybullet_capi=capi)
+    try:
+        w, c = time.perf_counter(), time.process_time()
+        r = execute_trajectory(model.config.joint_names, t, p, v, a, settle_time=0.0, record_every=10, simulator=sim)
+        w, c = time.perf_counter() - w, max(time.process_time() - c, 1e-9)
+    finally:
+        sim.close()
+    if not r.success:
+        raise RuntimeError(f"the 10 s plan failed: {r.error_string}")
+    return r.t[-1] / w, r.t[-1] / c
+
+
+def dynamic_verdict(model, q_goal):
+    """(wall s, CPU s, simulated s) of the validator's dynamic check of the 10 s plan (a fresh report)."""
+    from agsim_sim.validate.dynamic import dynamic_check
+    from agsim_sim.validate.plan import Plan
+    from agsim_sim.validate.validator import Options, Report
+    t, p, v, a = plan_10s(model, q_goal)
+    plan, opt = Plan(list(model.joint_names), t, p, v, a), Options()
+    rep = Report(options=opt.to_dict())
+    w, c = time.perf_counter(), time.process_time()
+    dynamic_check(rep, model, plan, opt)
+    w, c = time.perf_counter() - w, time.process_time() - c
+    if rep.dynamic.get("error_code") != 0:
+        raise RuntimeError(f"the 10 s plan failed: {rep.dynamic.get('error_string')}")
+    return w, c, rep.dynamic["sim_seconds"]
 
 
 def shuttle(model, q_goal, legs, duration=5.0):
@@ -170,7 +213,7 @@ def node_rtf(seconds, model, q_goal, node_args=(), rsp=False, observe_js=False, 
     from agsim_msgs.srv import StepSimulation
 
     env = dict(os.environ)
-    script = os.path.normpath(os.path.join(os.path.dirname(__file__), "..", "..", "scripts", "sim_node"))
+    script = SIM_NODE
     log = open(os.environ.get("AGSIM_BENCH_NODE_LOG", os.devnull), "a")
     node_args = tuple(node_args) + tuple(os.environ.get("AGSIM_BENCH_NODE_ARGS", "").split())
     procs = [subprocess.Popen([sys.executable, script, "__name:=agsim_sim", "_real_time_factor:=0.0", *node_args],
@@ -315,7 +358,7 @@ def goal_stall(model, n=100_000, before=4.0, after=6.0):
     import rospy
     from actionlib_msgs.msg import GoalStatus
     from control_msgs.msg import FollowJointTrajectoryAction
-    script = os.path.normpath(os.path.join(os.path.dirname(__file__), "..", "..", "scripts", "sim_node"))
+    script = SIM_NODE
     log = open(os.environ.get("AGSIM_BENCH_NODE_LOG", os.devnull), "a")
     node = subprocess.Popen([sys.executable, script, "__name:=agsim_sim", "_real_time_factor:=1.0"],
                             stdout=log, stderr=subprocess.STDOUT)
@@ -389,9 +432,15 @@ def main(argv=None):
     print("  per-call profile (us per call, best of 3 x 3000, mid-trajectory):")
     for name, us in profile(model, q_goal):
         print(f"    {name:52s} {us:7.2f}")
-    rounds = {"base": [], "g1": [], "py1": [], "g10": [], "py10": []}
+    rounds = {"base": [], "g1": [], "py1": [], "g10": [], "py10": [], "ex": [], "expy": []}
+    verdicts = []
+    executor_rtf(model, q_goal)     # the pooled world built once, as in every later use in a process
     for _ in range(args.rounds):
         rounds["base"].append(bare_rtf(3.0))
+        if fast:
+            rounds["ex"].append(executor_rtf(model, q_goal))
+            rounds["expy"].append(executor_rtf(model, q_goal, capi=False))
+        verdicts.append(dynamic_verdict(model, q_goal))
         rounds["g1"].append(simulator_rtf(3.0, model, q_goal, fast=fast))
         rounds["py1"].append(simulator_rtf(3.0, model, q_goal, fast=False))
         rounds["g10"].append(simulator_rtf(3.0, model, q_goal, gravity_comp_every=10, fast=fast))
@@ -408,6 +457,16 @@ def main(argv=None):
     print(f"  Simulator loop (Python reference), the same                 : {fig('py1')}")
     print(f"  Simulator loop (compiled), G(q) every 10 steps              : {fig('g10')}")
     print(f"  Simulator loop (Python reference), G(q) every 10 steps      : {fig('py10')}")
+    if fast:
+        print(f"  execute_trajectory, 10 s plan (batches, pybullet's C API)   : {fig('ex')}  [target >= 60%]")
+        print(f"  execute_trajectory, the same through pybullet's Python calls: {fig('expy')}")
+    w = [x[0] for x in verdicts]
+    sim_s = verdicts[0][2]
+    bare_s = sim_s / base
+    cpu = np.median([x[1] for x in verdicts])
+    print(f"  dynamic verdict of a 10 s plan ({sim_s:.1f} s simulated: the plan + the controller's goal_time): "
+          f"{min(w):.3f} s wall (best of {len(w)}; median {np.median(w):.3f}; CPU {cpu:.3f} s) beside the bare "
+          f"loop over the same {sim_s:.1f} s: {bare_s:.3f} s  [target <= 0.25 s]")
     if not args.no_node:
         with PrivateMaster():
             for label, rsp, js, extra in (
