@@ -38,6 +38,7 @@ import time
 import actionlib
 import numpy as np
 import rospy
+from rospy import rostime
 from rospy.rostime import _set_rostime
 import yaml
 from actionlib_msgs.msg import GoalStatus
@@ -145,6 +146,11 @@ class SimNode:
         clock_rate = float(rospy.get_param("~clock_rate", 1000.0))
         self.clock_wall_period = 1.0 / clock_rate if clock_rate > 0 else 0.0
         self._clock_wall = 0.0
+        # rospy's sim-time sleepers in this node (actionlib's status timer, rospy.Timer) are woken by each
+        # _set_rostime; as fast as possible that is ~1000 thread wake-ups a wall second, each a GIL hand-over
+        # (the largest cost of the node's publishing, profiled): they are woken at most every
+        # WAKE_PERIOD wall seconds then (they also poll every 0.3 s), rospy's time is set at every /clock.
+        self._wake_wall = 0.0
         # periods in physics steps
         self.js_every = max(1, int(round(1.0 / (js_rate * dt))))
         self.state_every = max(1, int(round(1.0 / (st_rate * dt))))
@@ -473,11 +479,18 @@ class SimNode:
         ns = self.sim.t_ns
         return rospy.Time(ns // 1000000000, ns % 1000000000)
 
+    WAKE_PERIOD = 0.005
+
     def _publish_clock(self, now=None):
         now = self._stamp() if now is None else now
         self._clock.clock = now
         if self.sim_time:
-            _set_rostime(now)
+            w = time.monotonic()
+            if self.rtf > 0.0 or w - self._wake_wall >= self.WAKE_PERIOD:
+                self._wake_wall = w
+                _set_rostime(now)       # rospy's time, and its sim-time sleepers woken
+            else:
+                rostime._rostime_current = now    # rospy's time only (what _set_rostime sets)
         self.pub_clock.publish(self._clock)
 
     def _publish(self):
