@@ -602,7 +602,8 @@ class Loop {
       b.goal_pos = goal_pos.data();
       b.goal_vel = goal_vel.size() == n ? goal_vel.data() : nullptr;
       done_arr = joints_done.cast<BArr>();  // in place: a bool array, not a converted copy
-      if (done_arr.size() != n || !done_arr.writeable()) throw std::invalid_argument("joints_done: (n,) writeable bool");
+      if (done_arr.ptr() != joints_done.ptr() || done_arr.size() != n || !done_arr.writeable())
+        throw std::invalid_argument("joints_done: a writeable C-contiguous (n,) bool array");
       b.joints_done = done_arr.mutable_data();
     }
     b.contact_every = contact_every;
@@ -616,6 +617,9 @@ class Loop {
       for (int f = 0; f < 6; ++f) rec.push_back(r[f].cast<Arr>());
       rec_b.push_back(r[6].cast<BArr>());
       rec_b.push_back(r[7].cast<BArr>());
+      for (int f = 0; f < 8; ++f)  // written in place: the caller's arrays, not converted copies
+        if ((f < 6 ? rec[f].ptr() : rec_b[f - 6].ptr()) != r[f].ptr())
+          throw std::invalid_argument("record: buffers must be C-contiguous float64 (bool for saturation) arrays");
       b.row = r[8].cast<int64_t>();
       b.k = r[9].cast<int64_t>();
       b.k_last = r[10].cast<int64_t>();
