@@ -27,6 +27,9 @@ exact (integer nanoseconds of sim time); state and feedback sample desired at th
 A 100 000-point goal does not stall the loop: the trajectory is checked in slices (trajectory.CHUNK) and
 the cyclic garbage collector is tuned (``quiet_gc``) so that no full collection holds the GIL while rospy
 deserialises the goal's objects (measured by ``rosrun agsim_sim bench``).
+Publishing as fast as possible (profiled): /joint_states is packed by ``JointStateOut``, the controller state is
+built only when subscribed, and rospy's sim-time sleepers (actionlib's status timer) are woken at most every
+``WAKE_PERIOD`` wall seconds rather than at every /clock.
 """
 import gc
 import math
