@@ -37,9 +37,8 @@ def _ds(X):
 def spline_coefficient_array(t, X, V, A):
     """(K, n, 6) coefficients and (K,) durations of the quintic splines through (t, X, V, A)."""
     dt = np.diff(t)
-    C = np.array([spline_coefficients(dt[k], X[k], X[k + 1], V[k], V[k + 1], A[k], A[k + 1])
-                  for k in range(len(dt))])
-    return C, dt
+    X, V, A = (np.asarray(a, float) for a in (X, V, A))
+    return spline_coefficients(dt, X[:-1], X[1:], V[:-1], V[1:], A[:-1], A[1:]), dt
 
 
 def spline_extrema(t, X, V, A):
