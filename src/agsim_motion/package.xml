@@ -10,6 +10,14 @@
   <license>BSD</license>
 
   <buildtool_depend>catkin</buildtool_depend>
+  <!-- the collision world (library agsim_motion_world, module agsim_motion._world) -->
+  <depend>bullet</depend>
+  <depend>eigen</depend>
+  <depend>kdl_parser</depend>
+  <depend>liborocos-kdl-dev</depend>
+  <depend>urdf</depend>
+  <depend>yaml-cpp</depend>
+  <build_depend>pybind11-dev</build_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>agsim_description</exec_depend>

@@ -7,6 +7,7 @@ add_compile_options(-Wall -Wextra)
 
 find_package(catkin REQUIRED COMPONENTS
   agsim_description
+  agsim_motion
   agsim_msgs
   geometry_msgs
   kdl_parser
@@ -23,36 +24,28 @@ find_package(catkin REQUIRED COMPONENTS
 find_package(Eigen3 REQUIRED)
 find_package(orocos_kdl REQUIRED)
 find_package(ompl REQUIRED)
-find_package(yaml-cpp REQUIRED)
-# Debian's BulletConfig.cmake has relative paths: find the single-precision libraries directly
-find_path(BULLET_INCLUDE_DIR btBulletCollisionCommon.h PATH_SUFFIXES bullet REQUIRED)
-find_library(BULLET_COLLISION_LIBRARY BulletCollision REQUIRED)
-find_library(BULLET_MATH_LIBRARY LinearMath REQUIRED)
+# the robot model and the collision world: agsim_motion's library agsim_motion_world (in catkin_LIBRARIES)
 
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES ${PROJECT_NAME}_core
-  CATKIN_DEPENDS agsim_msgs geometry_msgs roscpp sensor_msgs shape_msgs std_msgs std_srvs trajectory_msgs
-    visualization_msgs
+  CATKIN_DEPENDS agsim_motion agsim_msgs geometry_msgs roscpp sensor_msgs shape_msgs std_msgs std_srvs
+    trajectory_msgs visualization_msgs
   DEPENDS EIGEN3 OMPL orocos_kdl
 )
 
 include_directories(include ${catkin_INCLUDE_DIRS})
-include_directories(SYSTEM ${EIGEN3_INCLUDE_DIRS} ${OMPL_INCLUDE_DIRS} ${orocos_kdl_INCLUDE_DIRS}
-  ${BULLET_INCLUDE_DIR} ${YAML_CPP_INCLUDE_DIR})
+include_directories(SYSTEM ${EIGEN3_INCLUDE_DIRS} ${OMPL_INCLUDE_DIRS} ${orocos_kdl_INCLUDE_DIRS})
 
-# ROS-free core: model, collision checking, planning, IK, Cartesian paths, time parameterisation
+# ROS-free core: planning, IK, Cartesian paths, time parameterisation (model and collision: agsim_motion)
 add_library(${PROJECT_NAME}_core
-  src/collision_checker.cpp
   src/planner.cpp
   src/request_limits.cpp
-  src/robot_model.cpp
   src/time_parameterization.cpp
 )
 # KDL before OMPL: both export weak Eigen::JacobiSVD symbols, and KDL's LMA solver asserts when the
 # dynamic linker binds it to OMPL's copies (libraries are searched in load order)
-target_link_libraries(${PROJECT_NAME}_core ${orocos_kdl_LIBRARIES} ${OMPL_LIBRARIES} ${catkin_LIBRARIES}
-  ${BULLET_COLLISION_LIBRARY} ${BULLET_MATH_LIBRARY} yaml-cpp)
+target_link_libraries(${PROJECT_NAME}_core ${orocos_kdl_LIBRARIES} ${OMPL_LIBRARIES} ${catkin_LIBRARIES})
 
 # thin roscpp node
 add_executable(${PROJECT_NAME}_node src/planner_node.cpp)

@@ -3,7 +3,7 @@
   <name>agsim_planning</name>
   <version>0.1.0</version>
   <description>OMPL joint-space planning for the arm-gantry (replaces MoveIt's RRT): a ROS-free core
-    library (urdfdom + KDL model, Bullet collision checking, OMPL planners, position-only IK,
+    library (OMPL planners over agsim_motion's robot model and collision world, position-only IK,
     Cartesian paths, time parameterisation) and a thin roscpp node serving it.</description>
   <maintainer email="agsim@example.com">agsim developers</maintainer>
   <license>BSD</license>
@@ -11,8 +11,8 @@
   <buildtool_depend>catkin</buildtool_depend>
   <build_depend>agsim_description</build_depend>
 
+  <depend>agsim_motion</depend>
   <depend>agsim_msgs</depend>
-  <depend>bullet</depend>
   <depend>eigen</depend>
   <depend>geometry_msgs</depend>
   <depend>kdl_parser</depend>
@@ -27,7 +27,6 @@
   <depend>trajectory_msgs</depend>
   <depend>urdf</depend>
   <depend>visualization_msgs</depend>
-  <depend>yaml-cpp</depend>
 
   <exec_depend>agsim_description</exec_depend>
   <exec_depend>agsim_sim</exec_depend>

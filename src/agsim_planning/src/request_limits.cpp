@@ -56,35 +56,6 @@ std::string checkResolution(double r)
   return std::string();
 }
 
-std::string checkObstacles(const std::vector<WorldObstacle>& obstacles)
-{
-  if (obstacles.size() > limits::kMaxObstacles)
-    return "obstacles: " + std::to_string(obstacles.size()) + " obstacles, at most " +
-           std::to_string(limits::kMaxObstacles);
-  for (std::size_t i = 0; i < obstacles.size(); ++i)
-  {
-    const WorldObstacle& o = obstacles[i];
-    const std::string w = "obstacles[" + std::to_string(i) + "]";
-    // the extents that matter for the dense check: box sides, diameters, cylinder length
-    std::vector<double> ext;
-    if (o.type == ShapeType::Box)
-      ext = { o.dims[0], o.dims[1], o.dims[2] };
-    else if (o.type == ShapeType::Sphere)
-      ext = { 2.0 * o.dims[0] };
-    else
-      ext = { 2.0 * o.dims[0], o.dims[1] };
-    for (double e : ext)
-      if (!std::isfinite(e) || e < limits::kMinObstacleSize || e > limits::kMaxObstacleSize)
-        return w + ".dimensions: every extent (box side, diameter, length) must be within [" +
-               fmtBound(limits::kMinObstacleSize) + ", " + fmtBound(limits::kMaxObstacleSize) + "] m (got " +
-               fmtBound(e) + ")";
-    if (!o.position.allFinite() || o.position.norm() > limits::kMaxObstacleDistance)
-      return w + ".pose.position must be finite and within " + fmtBound(limits::kMaxObstacleDistance) +
-             " m of the origin";
-  }
-  return std::string();
-}
-
 std::string checkPoint(const Eigen::Vector3d& p, const std::string& field)
 {
   std::ostringstream ss;

@@ -13,14 +13,14 @@
 #include <memory>
 #include <random>
 
-using agsim_planning::CollisionChecker;
-using agsim_planning::Config;
-using agsim_planning::Contact;
-using agsim_planning::WorldObstacle;
+using agsim_motion::CollisionChecker;
+using agsim_motion::Config;
+using agsim_motion::Contact;
+using agsim_motion::WorldObstacle;
 using agsim_planning::PlanOptions;
 using agsim_planning::Planner;
-using agsim_planning::RobotModel;
-using agsim_planning::ShapeType;
+using agsim_motion::RobotModel;
+using agsim_motion::ShapeType;
 
 namespace
 {

@@ -5,8 +5,8 @@
 #ifndef AGSIM_PLANNING_PLANNER_H
 #define AGSIM_PLANNING_PLANNER_H
 
-#include "agsim_planning/collision_checker.h"
-#include "agsim_planning/robot_model.h"
+#include "agsim_motion/collision_checker.h"
+#include "agsim_motion/robot_model.h"
 #include "agsim_planning/time_parameterization.h"
 
 #include <Eigen/Core>
@@ -23,6 +23,17 @@ class ChainIkSolverPos_LMA;
 
 namespace agsim_planning
 {
+// the robot model and the collision world live in agsim_motion
+using agsim_motion::CollisionChecker;
+using agsim_motion::Config;
+using agsim_motion::Contact;
+using agsim_motion::JointLimits;
+using agsim_motion::LinkGeometry;
+using agsim_motion::Primitive;
+using agsim_motion::RobotModel;
+using agsim_motion::ShapeType;
+using agsim_motion::WorldObstacle;
+
 struct PlanOptions
 {
   std::string planner = "RRTConnect";  // RRTConnect, RRT, RRTstar, PRM

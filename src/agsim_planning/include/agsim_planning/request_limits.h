@@ -5,7 +5,7 @@
 #ifndef AGSIM_PLANNING_REQUEST_LIMITS_H
 #define AGSIM_PLANNING_REQUEST_LIMITS_H
 
-#include "agsim_planning/collision_checker.h"
+#include "agsim_motion/collision_checker.h"
 
 #include <Eigen/Core>
 
@@ -23,10 +23,11 @@ namespace limits
 constexpr double kMaxPlanningTime = 600.0;         // s, allowed_planning_time (0 -> node default)
 constexpr double kMinResolution = 1e-4;            // m, check_trajectory resolution (0 -> scene default)
 constexpr double kMaxResolution = 1.0;             // m
-constexpr double kMinObstacleSize = 1e-3;          // m, smallest extent of an obstacle (box side, diameter, length)
-constexpr double kMaxObstacleSize = 100.0;         // m, largest extent
-constexpr double kMaxObstacleDistance = 1000.0;    // m, |pose.position|
-constexpr std::size_t kMaxObstacles = 256;         // obstacles in one set_obstacles
+// obstacles: the collision world's bounds (agsim_motion/collision_checker.h)
+using agsim_motion::limits::kMaxObstacleDistance;
+using agsim_motion::limits::kMaxObstacles;
+using agsim_motion::limits::kMaxObstacleSize;
+using agsim_motion::limits::kMinObstacleSize;
 constexpr double kMinEefStep = 1e-4;               // m, plan_cartesian_path eef_step (0 -> 0.01)
 constexpr double kMaxEefStep = 10.0;               // m
 constexpr std::size_t kMaxWaypoints = 10000;       // plan_cartesian_path waypoints
@@ -43,7 +44,9 @@ std::string checkPlanOptions(const PlanOptions& o);
 /// check_trajectory's resolution: 0 (scene default) or within [kMinResolution, kMaxResolution].
 std::string checkResolution(double resolution);
 /// set_obstacles: count, names, sizes (kMinObstacleSize .. kMaxObstacleSize), finite poses.
-std::string checkObstacles(const std::vector<WorldObstacle>& obstacles);
+using agsim_motion::checkObstacles;
+using agsim_motion::ShapeType;
+using agsim_motion::WorldObstacle;
 /// plan_cartesian_path: waypoint count and coordinates, eef_step, jump_threshold, and the number of
 /// interpolated targets from the start end-effector position (<= kMaxCartesianTargets).
 std::string checkCartesianRequest(const Eigen::Vector3d& start_ee, const std::vector<Eigen::Vector3d>& waypoints,

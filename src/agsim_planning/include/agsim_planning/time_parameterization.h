@@ -7,13 +7,17 @@
 #ifndef AGSIM_PLANNING_TIME_PARAMETERIZATION_H
 #define AGSIM_PLANNING_TIME_PARAMETERIZATION_H
 
-#include "agsim_planning/robot_model.h"
+#include "agsim_motion/robot_model.h"
 
 #include <string>
 #include <vector>
 
 namespace agsim_planning
 {
+using agsim_motion::Config;
+using agsim_motion::JointLimits;
+using agsim_motion::RobotModel;
+
 struct Trajectory
 {
   std::vector<double> time;  // s from start, strictly increasing

@@ -1,7 +1,8 @@
 // ROS-free robot model of the arm-gantry: URDF (urdfdom) -> KDL chain, joint limits, collision
-// primitives and the per-joint lever arms used to bound Cartesian motion between two configurations.
-#ifndef AGSIM_PLANNING_ROBOT_MODEL_H
-#define AGSIM_PLANNING_ROBOT_MODEL_H
+// primitives and the per-joint lever arms used to bound Cartesian motion between two configurations;
+// batch forward kinematics and inverse dynamics for the validator's dense samples.
+#ifndef AGSIM_MOTION_ROBOT_MODEL_H
+#define AGSIM_MOTION_ROBOT_MODEL_H
 
 #include <Eigen/Core>
 #include <kdl/chain.hpp>
@@ -11,7 +12,7 @@
 #include <string>
 #include <vector>
 
-namespace agsim_planning
+namespace agsim_motion
 {
 using Config = std::vector<double>;
 
@@ -83,6 +84,12 @@ public:
   void linkFrames(const Config& q, std::vector<KDL::Frame>& frames) const;
   KDL::Frame eeFrame(const Config& q) const;
   Eigen::Vector3d eePosition(const Config& q) const;
+  /// Tip positions (rows x 3, row-major) of rows configurations Q (rows x dof(), row-major).
+  void eePositions(const double* Q, std::size_t rows, double* out) const;
+  /// Joint efforts (rows x dof()) of the rows (q, qd, qdd) by recursive Newton-Euler (KDL::ChainIdSolver_RNE
+  /// on chain(), gravity g in the base frame, no external wrenches); a row whose solve fails is NaN.
+  void inverseDynamics(const double* Q, const double* QD, const double* QDD, std::size_t rows, double* out,
+                       const Eigen::Vector3d& gravity = Eigen::Vector3d(0.0, 0.0, -9.81)) const;
 
   /// Map (names, values) onto the robot's joint order. Empty if every joint is given (else "what: missing
   /// joint(s) a, b"); unknown names are refused unless ignore_unknown; values at most clamp_tol outside a
@@ -112,5 +119,5 @@ private:
   std::vector<double> lever_;
 };
 
-}  // namespace agsim_planning
+}  // namespace agsim_motion
 #endif

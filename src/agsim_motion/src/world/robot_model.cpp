@@ -1,5 +1,6 @@
-#include "agsim_planning/robot_model.h"
+#include "agsim_motion/robot_model.h"
 
+#include <kdl/chainidsolver_recursive_newton_euler.hpp>
 #include <kdl/tree.hpp>
 #include <kdl_parser/kdl_parser.hpp>
 #include <urdf_model/model.h>
@@ -8,11 +9,12 @@
 
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <sstream>
 #include <stdexcept>
 
-namespace agsim_planning
+namespace agsim_motion
 {
 namespace
 {
@@ -412,4 +414,38 @@ double RobotModel::distance(const Config& a, const Config& b)
   return std::sqrt(s);
 }
 
-}  // namespace agsim_planning
+void RobotModel::eePositions(const double* Q, std::size_t rows, double* out) const
+{
+  const std::size_t n = dof();
+  Config q(n);
+  for (std::size_t s = 0; s < rows; ++s)
+  {
+    q.assign(Q + s * n, Q + (s + 1) * n);
+    const KDL::Frame f = eeFrame(q);
+    for (int k = 0; k < 3; ++k)
+      out[3 * s + static_cast<std::size_t>(k)] = f.p[k];
+  }
+}
+
+void RobotModel::inverseDynamics(const double* Q, const double* QD, const double* QDD, std::size_t rows, double* out,
+                                 const Eigen::Vector3d& gravity) const
+{
+  const unsigned n = static_cast<unsigned>(dof());
+  KDL::ChainIdSolver_RNE solver(chain_, KDL::Vector(gravity.x(), gravity.y(), gravity.z()));
+  KDL::JntArray q(n), qd(n), qdd(n), tau(n);
+  KDL::Wrenches f_ext(chain_.getNrOfSegments(), KDL::Wrench::Zero());
+  for (std::size_t s = 0; s < rows; ++s)
+  {
+    for (unsigned i = 0; i < n; ++i)
+    {
+      q(i) = Q[s * n + i];
+      qd(i) = QD[s * n + i];
+      qdd(i) = QDD[s * n + i];
+    }
+    const bool ok = solver.CartToJnt(q, qd, qdd, f_ext, tau) >= 0;
+    for (unsigned i = 0; i < n; ++i)
+      out[s * n + i] = ok ? tau(i) : std::numeric_limits<double>::quiet_NaN();
+  }
+}
+
+}  // namespace agsim_motion
