@@ -12,6 +12,7 @@
   <build_depend>eigen</build_depend>
   <build_depend>pybind11-dev</build_depend>
   <depend>liborocos-kdl-dev</depend>
+  <exec_depend>agsim_motion</exec_depend>
   <exec_depend>agsim_msgs</exec_depend>
   <exec_depend>control_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>

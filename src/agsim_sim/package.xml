@@ -12,6 +12,7 @@
   <build_depend>pybind11-dev</build_depend>
   <depend>liborocos-kdl-dev</depend>
   <exec_depend>actionlib_msgs</exec_depend>
+  <exec_depend>agsim_motion</exec_depend>
   <exec_depend>agsim_msgs</exec_depend>
   <exec_depend>control_msgs</exec_depend>
   <exec_depend>gazebo_msgs</exec_depend>

@@ -1,107 +1,50 @@
-"""Obstacles for the arm (shape_msgs/SolidPrimitive in a world pose) and the arm's collision task.
-
-An obstacle is a primitive as shape_msgs/SolidPrimitive numbers it: BOX = 1 (dimensions [x, y, z],
-full sizes), SPHERE = 2 ([radius]), CYLINDER = 3 ([height, radius], axis z of its pose), with a pose
-(position, orientation quaternion x y z w) in the world frame. ``from_msg`` reads a SolidPrimitive and
-a geometry_msgs/Pose by duck typing (no ROS import), so the node and the planner share one world.
+"""The arm's collision task over the one obstacle type (``agsim_motion.obstacles.Obstacle``: a
+shape_msgs/SolidPrimitive in a world pose; BOX [x, y, z], SPHERE [radius], CYLINDER [height, radius], axis z
+of its pose). The validator checks the same obstacles exactly (agsim_motion.world); this module is AICO's
+differentiable task only.
 
 The arm's links are covered by spheres: each URDF collision primitive of the links from the arm's
 base to the flange (a cylinder of radius r and length L by k = ceil(L / r) spheres of radius
 sqrt(r^2 + (L / 2k)^2) on its axis, which contain it; a sphere by itself). The distance of a
 sphere to an obstacle is therefore a lower bound of the link primitive's distance.
 """
-from dataclasses import dataclass
-
 import numpy as np
 
 from agsim_aico.arm_tasks import box_signed_distance
 from agsim_aico.kinematics import ChainKinematics
 from agsim_aico.task import Task
+from agsim_motion.obstacles import BOX, CYLINDER, SPHERE, Obstacle, from_msg, quat_to_matrix  # noqa: F401
 
-BOX, SPHERE, CYLINDER = 1, 2, 3  # shape_msgs/SolidPrimitive
-_NAMES = {BOX: "box", SPHERE: "sphere", CYLINDER: "cylinder"}
-_DIMS = {BOX: 3, SPHERE: 1, CYLINDER: 2}
 #: the arm's links (URDF) whose collision primitives the task covers
 ARM_LINKS = ("xystagesia10dbase_link", "xystagelink_s", "xystagelink_l", "xystagelink_e", "xystagelink_u",
              "xystagelink_r", "xystagelink_b", "xystagelink_t")
 
 
-def quat_to_matrix(q):
-    x, y, z, w = np.asarray(q, float) / np.linalg.norm(q)
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-
-
-@dataclass
-class Obstacle:
-    type: int                      # SolidPrimitive BOX / SPHERE / CYLINDER
-    dimensions: tuple
-    position: tuple
-    orientation: tuple = (0.0, 0.0, 0.0, 1.0)
-    name: str = ""
-
-    def __post_init__(self):
-        if self.type not in _DIMS:
-            raise ValueError(f"obstacle {self.name!r}: type must be 1 (BOX), 2 (SPHERE) or 3 (CYLINDER), got "
-                             f"{self.type}")
-        dims = np.asarray(self.dimensions, float).ravel()
-        if dims.size != _DIMS[self.type] or not np.all(np.isfinite(dims)) or np.any(dims <= 0):
-            raise ValueError(f"obstacle {self.name!r}: {_NAMES[self.type]} needs {_DIMS[self.type]} finite "
-                             f"dimensions > 0, got {dims.tolist()}")
-        pos, quat = np.asarray(self.position, float).ravel(), np.asarray(self.orientation, float).ravel()
-        if pos.size != 3 or not np.all(np.isfinite(pos)):
-            raise ValueError(f"obstacle {self.name!r}: position must be 3 finite numbers")
-        if quat.size != 4 or not np.all(np.isfinite(quat)) or np.linalg.norm(quat) < 1e-9:
-            raise ValueError(f"obstacle {self.name!r}: orientation must be a finite non-zero quaternion (x, y, z, w)")
-        self.dimensions, self.position, self.orientation = tuple(dims), tuple(pos), tuple(quat / np.linalg.norm(quat))
-        self.R = quat_to_matrix(self.orientation)
-
-    @property
-    def kind(self):
-        return _NAMES[self.type]
-
-    def signed_distance(self, P):
-        """Signed distance (N,) of points P (N, 3) to the primitive (negative inside) and its gradient (N, 3)."""
-        c = np.asarray(self.position)
-        q = (np.asarray(P, float) - c) @ self.R          # in the obstacle's frame
-        if self.type == SPHERE:
-            r = np.maximum(np.linalg.norm(q, axis=1), 1e-12)
-            return r - self.dimensions[0], (q / r[:, None]) @ self.R.T
-        if self.type == BOX:
-            half = 0.5 * np.asarray(self.dimensions)
-            d, g = box_signed_distance(q, -half, half)
-            return d, g @ self.R.T
-        height, radius = self.dimensions
-        rho = np.maximum(np.linalg.norm(q[:, :2], axis=1), 1e-12)
-        dr, dz = rho - radius, np.abs(q[:, 2]) - 0.5 * height
-        er = np.zeros_like(q)
-        er[:, :2] = q[:, :2] / rho[:, None]
-        ez = np.zeros_like(q)
-        ez[:, 2] = np.sign(q[:, 2])
-        out_r, out_z = np.maximum(dr, 0.0), np.maximum(dz, 0.0)
-        dout = np.hypot(out_r, out_z)
-        g_out = (out_r[:, None] * er + out_z[:, None] * ez) / np.maximum(dout, 1e-12)[:, None]
-        g_in = np.where((dr > dz)[:, None], er, ez)
-        d = np.where(dout > 0, dout, np.maximum(dr, dz))
-        return d, np.where((dout > 0)[:, None], g_out, g_in) @ self.R.T
-
-    def to_validator(self):
-        """The validator's (axis-aligned) obstacle, or None when the pose is rotated (not expressible there)."""
-        from agsim_sim.validate.collision import Obstacle as VObstacle
-        if not np.allclose(np.abs(self.orientation[3]), 1.0, atol=1e-9):
-            return None
-        size = (self.dimensions[1], self.dimensions[0]) if self.type == CYLINDER else self.dimensions
-        return VObstacle(self.kind, self.position, tuple(size), self.name)
-
-
-def from_msg(primitive, pose, name=""):
-    """An Obstacle from a shape_msgs/SolidPrimitive and a geometry_msgs/Pose (or look-alikes)."""
-    p, o = pose.position, pose.orientation
-    quat = (o.x, o.y, o.z, o.w)
-    if all(v == 0 for v in quat):  # an unset Pose orientation means identity
-        quat = (0.0, 0.0, 0.0, 1.0)
-    return Obstacle(int(primitive.type), tuple(primitive.dimensions), (p.x, p.y, p.z), quat, name)
+def signed_distance(ob, P):
+    """Signed distance (N,) of points P (N, 3) to the obstacle ``ob`` (negative inside) and its gradient (N, 3)."""
+    R = ob.rotation
+    c = np.asarray(ob.position)
+    q = (np.asarray(P, float) - c) @ R          # in the obstacle's frame
+    if ob.type == SPHERE:
+        r = np.maximum(np.linalg.norm(q, axis=1), 1e-12)
+        return r - ob.dimensions[0], (q / r[:, None]) @ R.T
+    if ob.type == BOX:
+        half = 0.5 * np.asarray(ob.dimensions)
+        d, g = box_signed_distance(q, -half, half)
+        return d, g @ R.T
+    height, radius = ob.dimensions
+    rho = np.maximum(np.linalg.norm(q[:, :2], axis=1), 1e-12)
+    dr, dz = rho - radius, np.abs(q[:, 2]) - 0.5 * height
+    er = np.zeros_like(q)
+    er[:, :2] = q[:, :2] / rho[:, None]
+    ez = np.zeros_like(q)
+    ez[:, 2] = np.sign(q[:, 2])
+    out_r, out_z = np.maximum(dr, 0.0), np.maximum(dz, 0.0)
+    dout = np.hypot(out_r, out_z)
+    g_out = (out_r[:, None] * er + out_z[:, None] * ez) / np.maximum(dout, 1e-12)[:, None]
+    g_in = np.where((dr > dz)[:, None], er, ez)
+    d = np.where(dout > 0, dout, np.maximum(dr, dz))
+    return d, np.where((dout > 0)[:, None], g_out, g_in) @ R.T
 
 
 def link_spheres(robot, links=ARM_LINKS):
@@ -165,7 +108,7 @@ class ArmCollision(Task):
             return np.full((len(X), self.dim), np.inf)
         C, _ = self._centres(X, jac=False)
         flat = C.reshape(-1, 3)
-        d = np.min([ob.signed_distance(flat)[0] for ob in self.obstacles], axis=0).reshape(len(X), -1)
+        d = np.min([signed_distance(ob, flat)[0] for ob in self.obstacles], axis=0).reshape(len(X), -1)
         return d - np.array([r for _, _, r in self.spheres])
 
     def active(self, X, ts):
@@ -178,7 +121,7 @@ class ArmCollision(Task):
             return phi, J
         C, JC = self._centres(X[ts])
         flat = C.reshape(-1, 3)
-        ds, gs = zip(*[ob.signed_distance(flat) for ob in self.obstacles])
+        ds, gs = zip(*[signed_distance(ob, flat) for ob in self.obstacles])
         ds, gs = np.stack(ds), np.stack(gs)
         k = np.argmin(ds, axis=0)
         idx = np.arange(flat.shape[0])

@@ -126,9 +126,8 @@ def plan_reach(robot, goal, q0=None, duration=arm.T_DEFAULT * arm.H_STEP_DEFAULT
                 break
     X = best.trajectory
     t, V, A = retime_for_robot(robot, X, prob.model.h)
-    vobs = [o.to_validator() for o in obstacles]
     success, status, message, checks = judge_plan(robot, best, goal, t, X, V, A, tolerance, validate=validate,
-                                                  obstacles=[o for o in vobs if o is not None])
+                                                  obstacles=list(obstacles))   # the one type, any pose
     if hard:
         checks["clearance"] = float(np.min(prob.arm_collision.distances(X)))
     if attempts > 1:

@@ -12,9 +12,13 @@ TANK_RIM_Z = 1.286
 
 
 def collision_checker(robot, clearance=0.0):
-    """The validator's pybullet checker of the robot's URDF (allowed pairs from the config)."""
-    from agsim_sim.validate.collision import checker_for
-    return checker_for(robot.urdf.source, robot.joint_names, robot.config.allowed_collisions, clearance)
+    """The validator's collision world of the robot (agsim_motion.world, allowed pairs from the config, no
+    padding): ``check(q)`` lists the pairs closer than ``clearance``."""
+    import functools
+    import types
+    from agsim_motion.world import world_for_model
+    world = world_for_model(robot, padding=0.0)
+    return types.SimpleNamespace(check=functools.partial(world.check, clearance=clearance))
 
 
 def sample_configurations(robot, rng, count, box=BOX_OVER, checker=None, z_below=None, max_tries=200000):

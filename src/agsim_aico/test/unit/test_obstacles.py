@@ -5,29 +5,29 @@ import pytest
 
 from agsim_aico import AICO, arm
 from agsim_aico.experiments import definitions as d
-from agsim_aico.obstacles import BOX, CYLINDER, SPHERE, Obstacle, from_msg
+from agsim_aico.obstacles import BOX, CYLINDER, SPHERE, Obstacle, from_msg, signed_distance
 from agsim_aico.planner import plan_reach
 
 
 def test_primitive_distances_closed_forms():
     s = Obstacle(SPHERE, (0.5,), (1.0, 0.0, 0.0))
-    d0, g = s.signed_distance(np.array([[3.0, 0.0, 0.0], [1.0, 0.2, 0.0]]))
+    d0, g = signed_distance(s, np.array([[3.0, 0.0, 0.0], [1.0, 0.2, 0.0]]))
     assert np.allclose(d0, [1.5, -0.3]) and np.allclose(g[0], [1, 0, 0])
     # a box 2 x 1 x 1 rotated 90 degrees about z: its long side now along y
     b = Obstacle(BOX, (2.0, 1.0, 1.0), (0.0, 0.0, 0.0), (0.0, 0.0, np.sin(np.pi / 4), np.cos(np.pi / 4)))
-    d1, _ = b.signed_distance(np.array([[0.0, 1.5, 0.0], [1.5, 0.0, 0.0], [1.5, 2.0, 0.0]]))
+    d1, _ = signed_distance(b, np.array([[0.0, 1.5, 0.0], [1.5, 0.0, 0.0], [1.5, 2.0, 0.0]]))
     assert np.allclose(d1, [0.5, 1.0, np.hypot(1.0, 1.0)])
     c = Obstacle(CYLINDER, (1.0, 0.1), (0.0, 0.0, 1.0))   # SolidPrimitive: [height, radius]
-    d2, g2 = c.signed_distance(np.array([[0.5, 0.0, 1.0], [0.0, 0.0, 2.0], [0.4, 0.0, 1.8], [0.05, 0.0, 1.0]]))
+    d2, g2 = signed_distance(c, np.array([[0.5, 0.0, 1.0], [0.0, 0.0, 2.0], [0.4, 0.0, 1.8], [0.05, 0.0, 1.0]]))
     assert np.allclose(d2, [0.4, 0.5, np.hypot(0.3, 0.3), -0.05])
     assert np.allclose(g2[0], [1, 0, 0]) and np.allclose(g2[1], [0, 0, 1])
     P = np.random.default_rng(0).normal(size=(20, 3))
     for ob in (s, b, c):  # gradients by central differences
-        dd, gg = ob.signed_distance(P)
+        dd, gg = signed_distance(ob, P)
         for k in range(3):
             e = np.zeros(3)
             e[k] = 1e-6
-            fd = (ob.signed_distance(P + e)[0] - ob.signed_distance(P - e)[0]) / 2e-6
+            fd = (signed_distance(ob, P + e)[0] - signed_distance(ob, P - e)[0]) / 2e-6
             assert np.allclose(fd, gg[:, k], atol=1e-5)
     with pytest.raises(ValueError, match="dimensions"):
         Obstacle(CYLINDER, (1.0,), (0, 0, 0))
@@ -43,8 +43,7 @@ def test_from_solid_primitive_message():
     pose = NS(position=NS(x=1.9, y=-2.05, z=1.6), orientation=NS(x=0.0, y=0.0, z=0.0, w=0.0))
     ob = from_msg(prim, pose, "wave_probe")
     assert ob.kind == "cylinder" and ob.orientation == (0.0, 0.0, 0.0, 1.0)
-    v = ob.to_validator()
-    assert v.kind == "cylinder" and v.size == (0.05, 0.8)   # the validator's (radius, length)
+    assert ob.dimensions == (0.8, 0.05) and ob.type == CYLINDER    # SolidPrimitive's [height, radius], kept
 
 
 def test_collision_task_jacobian_by_finite_differences(robot):

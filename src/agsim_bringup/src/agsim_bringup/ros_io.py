@@ -308,14 +308,11 @@ def obstacle_marker(ns, mid, ob, color=(0.55, 0.45, 0.35, 0.85)):
 
 
 def obstacle_msg(ob):
-    """agsim_msgs/Obstacle (shape_msgs/SolidPrimitive + world pose) of an agsim_aico.obstacles.Obstacle."""
+    """agsim_msgs/Obstacle (shape_msgs/SolidPrimitive + world pose) of the one obstacle type
+    (agsim_motion.obstacles.Obstacle)."""
     from agsim_msgs.msg import Obstacle
-    from shape_msgs.msg import SolidPrimitive
-    msg = Obstacle(name=ob.name, shape=SolidPrimitive(type=int(ob.type), dimensions=[float(v) for v in ob.dimensions]))
-    msg.pose.position = _point(ob.position)
-    o = msg.pose.orientation
-    o.x, o.y, o.z, o.w = (float(v) for v in ob.orientation)
-    return msg
+    shape, pose = ob.to_msg()
+    return Obstacle(name=ob.name, shape=shape, pose=pose)
 
 
 def set_obstacles(obstacles, timeout=10.0):

@@ -12,8 +12,10 @@ PLAN formats:
   plan.csv         header 'time,<9 joint names>' (any order; optional <joint>.velocity and
                    <joint>.acceleration columns), one row per point, time in s from start
   file.bag:/topic  the first JointTrajectory (or FollowJointTrajectoryActionGoal) on the topic
-obstacles (world frame, m; repeatable; optional @name):
-  box:x,y,z,sx,sy,sz   sphere:x,y,z,r   cylinder:x,y,z,r,length
+obstacles (world frame, m; repeatable; optional rotation, optional @name):
+  box:x,y,z,sx,sy,sz   sphere:x,y,z,r   cylinder:x,y,z,r,length (axis z)
+  rotated: append :rpy=roll,pitch,yaw (rad, fixed axes x-y-z as URDF) or :quat=qx,qy,qz,qw
+  e.g. --obstacle box:1.9,-2,1.5,0.1,0.6,0.6:rpy=0,0,0.5@crate
 disturbance FILE (--disturbance; times in s from the plan's start):
   wrenches:
     - {body_name: arm_gantry::xystagelink_t, reference_frame: world, reference_point: {x: 0, y: 0, z: 0},
@@ -40,11 +42,24 @@ def _workspace(text):
 
 
 def _obstacle(text):
-    from agsim_sim.validate.collision import parse_obstacle
+    """Checks one --obstacle (agsim_motion.obstacles.parse); the text is kept and numbered in _obstacles."""
+    from agsim_motion.obstacles import parse
     try:
-        return parse_obstacle(text)
+        parse(text)
     except ValueError as e:
         raise argparse.ArgumentTypeError(str(e)) from None
+    return text
+
+
+def _obstacles(texts):
+    """The --obstacle values as the one Obstacle type, unnamed ones named obstacle<i>; names must differ."""
+    from agsim_motion.obstacles import parse
+    obs = [parse(t, i) for i, t in enumerate(texts)]
+    names = [o.name for o in obs]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise argparse.ArgumentTypeError(f"--obstacle: the name(s) {', '.join(dup)} are used twice")
+    return obs
 
 
 def build_parser():
@@ -123,7 +138,11 @@ def main(argv=None):
         from agsim_sim.water import WaterParams
         water = WaterParams.load(enabled=True, current=tuple(a.water_current))
     dynamic = False if a.no_dynamic else ("always" if a.dynamic_always else True)
-    opt = Options(dynamic=dynamic, workspace=a.workspace, obstacles=a.obstacle, start=start, max_jump=a.max_jump,
+    try:
+        obstacles = _obstacles(a.obstacle)
+    except argparse.ArgumentTypeError as e:
+        ap.error(str(e))
+    opt = Options(dynamic=dynamic, workspace=a.workspace, obstacles=obstacles, start=start, max_jump=a.max_jump,
                   clearance=a.clearance, dt=a.dt, settle_time=a.settle_time, disturbance=specs, water=water)
     rep = validate_file(a.plan, model, opt)
     if a.json:

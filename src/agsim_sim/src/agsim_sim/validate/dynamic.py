@@ -7,14 +7,27 @@ checks the plan against the same ``tolerances.SegmentTolerances`` the tracking c
 goal tolerances are judged by that controller within its goal time after the last point
 (``constraints/goal_time``, 3 s in agsim's config), or within ``settle_time`` when given (sent as
 the goal's goal_time_tolerance, as an action client would)."""
+import contextlib
+import threading
 import time
 
 import numpy as np
 
 from agsim_sim.tolerances import SegmentTolerances
-from agsim_sim.validate.collision import quiet_stdout
+from agsim_sim.physics import quiet_stdout as _quiet_fd1
 from agsim_sim.validate import disturbance
 from agsim_sim.validate.report import Violation
+
+_STDOUT_LOCK = threading.RLock()
+
+
+@contextlib.contextmanager
+def quiet_stdout():
+    """pybullet prints its loader warnings on the C stdout; keep them out of the validator's output (one thread
+    redirects the descriptor at a time)."""
+    with _STDOUT_LOCK:
+        with _quiet_fd1():
+            yield
 
 
 def controller_tolerances(model):

@@ -69,12 +69,15 @@ def _markers(rep):
         m.points = pts([c[k] for e in edges for k in e])
         out.markers.append(m)
     for i, ob in enumerate(rep.options.get("obstacles") or []):
+        # agsim_motion.obstacles.Obstacle.to_dict(): dimensions in SolidPrimitive order, any pose
         kind = {"box": Marker.CUBE, "sphere": Marker.SPHERE, "cylinder": Marker.CYLINDER}[ob["kind"]]
-        s = ob["size"]
+        s = ob["dimensions"]
         scale = tuple(s) if ob["kind"] == "box" else ((2 * s[0],) * 3 if ob["kind"] == "sphere"
-                                                      else (2 * s[0], 2 * s[0], s[1]))
+                                                      else (2 * s[1], 2 * s[1], s[0]))
         m = marker(10 + i, kind, (0.6, 0.4, 0.2, 0.7), scale)
-        m.pose.position = Point(*map(float, ob["center"]))
+        m.pose.position = Point(*map(float, ob["position"]))
+        o = m.pose.orientation
+        o.x, o.y, o.z, o.w = map(float, ob["orientation"])
         out.markers.append(m)
     return out
 

@@ -120,9 +120,13 @@ def plot_ee_path(rep, path):
     if ws:
         _box_edges(ax, (ws[0:2], ws[2:4], ws[4:6]), color="purple", lw=0.8, ls="--")
     for ob in rep.options.get("obstacles") or []:
-        c, sz = np.asarray(ob["center"]), ob["size"]
-        half = np.array(sz) / 2 if ob["kind"] == "box" else (
-            np.array([sz[0]] * 3) if ob["kind"] == "sphere" else np.array([sz[0], sz[0], sz[1] / 2]))
+        # agsim_motion.obstacles.Obstacle.to_dict(); drawn as the box that bounds it in the world frame
+        from agsim_motion.obstacles import Obstacle
+        o = Obstacle.from_dict(ob)
+        c, sz = np.asarray(o.position), o.dimensions
+        half = np.array(sz) / 2 if o.kind == "box" else (
+            np.array([sz[0]] * 3) if o.kind == "sphere" else np.array([sz[1], sz[1], sz[0] / 2]))
+        half = np.abs(o.rotation) @ half if o.kind != "sphere" else half
         _box_edges(ax, tuple(zip(c - half, c + half)), color="brown", lw=0.8)
     for v in rep.violations:
         if v.check == "collision" and v.time is not None:

@@ -2,7 +2,7 @@
 
 In the simulator node: ``ValidateService(current_positions=callable).advertise("~validate_trajectory")``;
 standalone: ``rosrun agsim_sim validate --serve``. Parameters (under the node's private namespace):
-``~validate/workspace`` (6 numbers), ``~validate/obstacles`` (list of 'box:...' strings), ``~validate/max_jump``,
+``~validate/workspace`` (6 numbers), ``~validate/obstacles`` (list of 'box:...' strings, agsim_motion.obstacles.SYNTAX), ``~validate/max_jump``,
 ``~validate/clearance``. Every request gets a response; bad trajectories come back as verdict INVALID
 with the field at fault in ``reasons[0]``. Validations run one at a time (a lock).
 """
@@ -65,7 +65,7 @@ class ValidateService:
 
     def _read_params(self):
         import rospy
-        from agsim_sim.validate.collision import parse_obstacle
+        from agsim_motion.obstacles import parse as parse_obstacle
         p = rospy.get_param("~validate", {}) or {}
         if not isinstance(p, dict):
             rospy.logwarn("~validate must be a dict; ignored")

@@ -13,9 +13,9 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from agsim_motion.world import world_for_model
 from agsim_sim.trajectory import Limits
 from agsim_sim.validate import sampling
-from agsim_sim.validate.collision import checker_for
 from agsim_sim.validate.plan import Plan, PlanError, load_plan, plan_from_msg
 from agsim_sim.validate.report import INVALID, Report, Violation
 
@@ -117,23 +117,9 @@ def _first_per_joint(viols):
 
 
 def inverse_dynamics(model, Q, QD, QDD):
-    """Joint torques (S, n) of samples by KDL's recursive Newton-Euler on the model's chain (gravity -z)."""
-    import PyKDL as kdl
-    n = model.n
-    solver = kdl.ChainIdSolver_RNE(model.chain, kdl.Vector(0.0, 0.0, -9.81))
-    nseg = model.chain.getNrOfSegments()
-    q, qd, qdd, tau = kdl.JntArray(n), kdl.JntArray(n), kdl.JntArray(n), kdl.JntArray(n)
-    wrenches = [kdl.Wrench() for _ in range(nseg)]
-    out = np.empty_like(Q)
-    for s in range(Q.shape[0]):
-        for i in range(n):
-            q[i], qd[i], qdd[i] = Q[s, i], QD[s, i], QDD[s, i]
-        if solver.CartToJnt(q, qd, qdd, wrenches, tau) < 0:
-            out[s] = np.nan
-            continue
-        for i in range(n):
-            out[s, i] = tau[i]
-    return out
+    """Joint torques (S, n) of samples by KDL's recursive Newton-Euler on the model's URDF chain (gravity -z),
+    in C++ (agsim_motion's robot model); NaN rows where the solve fails."""
+    return world_for_model(model, padding=0.0).inverse_dynamics(Q, QD, QDD)
 
 
 def _limits(model):
@@ -326,28 +312,30 @@ def _validate_plan(plan, model=None, options=None, **kw):
         TAU = None
 
     # --- collisions -----------------------------------------------------------------------------------------
-    checker = checker_for(model.urdf.source, names, model.config.allowed_collisions if hasattr(model, "config")
-                          else [], opt.clearance)
-    with checker.lock:
-        checker.set_obstacles(opt.obstacles)
-        stride = max(1, int(math.ceil(ts.size / max(opt.collision_samples, 1))))
-        idx = np.arange(0, ts.size, stride)
-        if idx[-1] != ts.size - 1:
-            idx = np.append(idx, ts.size - 1)
-        cts = np.concatenate([times, ts[idx]])
-        cQ = np.vstack([P, Q[idx]])
-        order = np.argsort(cts, kind="stable")
-        first, counts, worst = {}, {}, {}
-        for k in order:
-            if not np.all(np.isfinite(cQ[k])):  # an overflowed spline sample; the position check reports it
-                continue
-            for a, b, dist, pos in checker.check(cQ[k]):
-                key = (a, b)
-                counts[key] = counts.get(key, 0) + 1
-                first.setdefault(key, (float(cts[k]), dist, pos))
-                worst[key] = min(worst.get(key, dist), dist)
-        obstacle_names = {name for _, name in checker._obstacles}
-        checker.set_obstacles(())
+    # the one collision world (agsim_motion.world: exact signed distances, any obstacle pose), no padding: the
+    # clearance is the requirement; every sample in one C++ call
+    world = world_for_model(model, padding=0.0)
+    stride = max(1, int(math.ceil(ts.size / max(opt.collision_samples, 1))))
+    idx = np.arange(0, ts.size, stride)
+    if idx[-1] != ts.size - 1:
+        idx = np.append(idx, ts.size - 1)
+    cts = np.concatenate([times, ts[idx]])
+    cQ = np.vstack([P, Q[idx]])
+    order = np.argsort(cts, kind="stable")
+    cts, cQ = cts[order], cQ[order]
+    with world.lock:
+        world.set_obstacles(opt.obstacles)
+        try:
+            found = world.check_many(cQ, opt.clearance - 1e-6)   # rows with non-finite values are skipped
+            obstacle_names, n_pairs = world.obstacle_names, len(world.pairs)
+        finally:
+            world.set_obstacles(())
+    first, counts, worst = {}, {}, {}
+    for k, a, b, dist, pos in found.rows():   # by sample (time), then pair
+        key = (a, b)
+        counts[key] = counts.get(key, 0) + 1
+        first.setdefault(key, (float(cts[int(k)]), dist, pos))
+        worst[key] = min(worst.get(key, dist), dist)
     viols = []
     for (a, b), (t, dist, pos) in first.items():
         what = "penetrates" if dist < 0 else "is closer than the clearance to"
@@ -356,12 +344,13 @@ def _validate_plan(plan, model=None, options=None, **kw):
                f"({pos[0]:.3f}, {pos[1]:.3f}, {pos[2]:.3f}) (worst {abs(worst[(a, b)]) * 1000:.1f} mm, "
                f"{counts[(a, b)]} samples)")
         viols.append(Violation("collision", msg, f"{a}/{b}", t, None, dist, opt.clearance, counts[(a, b)], kind))
-    rep.set_check("collision", "fail" if viols else "pass", samples=int(cts.size), pairs=len(checker.pairs),
+    rep.set_check("collision", "fail" if viols else "pass", samples=int(cts.size), pairs=n_pairs,
                   obstacles=len(opt.obstacles))
     rep.fail(viols, "collision")
 
     # --- end-effector workspace -------------------------------------------------------------------------------------
-    EE = np.array([model.fk(q) if np.all(np.isfinite(q)) else np.full(3, np.nan) for q in Q])
+    EE = world.ee_positions(Q)   # forward kinematics of every sample in C++ (NaN rows stay NaN)
+    EE[~np.all(np.isfinite(Q), axis=1)] = np.nan
     if opt.workspace is not None:
         w = np.asarray(opt.workspace, dtype=float).reshape(3, 2)
         viols = []
