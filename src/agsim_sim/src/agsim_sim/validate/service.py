@@ -2,9 +2,10 @@
 
 In the simulator node: ``ValidateService(current_positions=callable).advertise("~validate_trajectory")``;
 standalone: ``rosrun agsim_sim validate --serve``. Parameters (under the node's private namespace):
-``~validate/workspace`` (6 numbers), ``~validate/obstacles`` (list of 'box:...' strings, agsim_motion.obstacles.SYNTAX), ``~validate/max_jump``,
-``~validate/clearance``. Every request gets a response; bad trajectories come back as verdict INVALID
-with the field at fault in ``reasons[0]``. Validations run one at a time (a lock).
+``~validate/workspace`` (6 numbers), ``~validate/obstacles`` (list of 'box:...' strings,
+agsim_motion.obstacles.SYNTAX: rotations too), ``~validate/max_jump``, ``~validate/clearance``. Every
+request gets a response; bad trajectories come back as verdict INVALID with the field at fault in
+``reasons[0]``. Validations run one at a time (a lock).
 """
 import threading
 import traceback
