@@ -5,7 +5,8 @@ links such as the tank), the allowed pairs (collision.yaml's ``allowed_collision
 the robot's primitives, and obstacles (:class:`agsim_motion.obstacles.Obstacle`, any pose). Distances are the
 exact signed distances of the primitives (Bullet GJK/EPA in double precision, no rounded corners, eq. (1) of
 ``agsim_motion/collision_checker.h``): negative when they overlap. The batch calls run in C++ with the GIL
-released; one world is not for two threads at once (hold :attr:`CollisionWorld.lock`).
+released; each call holds the world's :attr:`CollisionWorld.lock` (an RLock: hold it across set_obstacles and
+the checks to keep a world for one caller's obstacles).
 
 >>> w = world_for_description()
 >>> w.set_obstacles([parse("box:1.9,-2,1.5,0.1,0.6,0.6:rpy=0,0,0.5@crate")])
@@ -103,11 +104,12 @@ class CollisionWorld:
             if not ob.name:
                 ob = Obstacle(ob.kind, ob.dimensions, ob.position, ob.orientation, f"obstacle{i}")
             obs.append(ob)
-        self._w.set_obstacles([(o.name, o.type, list(o.dimensions), list(o.position), list(o.orientation))
-                               for o in obs])
-        self._obstacles = tuple(obs)
-        self._names = list(self._w.object_names)
-        self._is_obstacle = list(self._w.obstacle_flags)
+        with self.lock:
+            self._w.set_obstacles([(o.name, o.type, list(o.dimensions), list(o.position), list(o.orientation))
+                                   for o in obs])
+            self._obstacles = tuple(obs)
+            self._names = list(self._w.object_names)
+            self._is_obstacle = list(self._w.obstacle_flags)
 
     def _contacts(self, rec):
         names = self._names
@@ -124,7 +126,9 @@ class CollisionWorld:
     def check_many(self, Q, clearance=0.0):
         """Every checked pair at a signed distance < clearance, for each row of Q (S, n); rows with a non-finite
         value are skipped. One C++ call."""
-        return self._contacts(self._w.distances_many(self._rows(Q), float(clearance)))
+        Q = self._rows(Q)
+        with self.lock:
+            return self._contacts(self._w.distances_many(Q, float(clearance)))
 
     def check(self, q, clearance=0.0):
         """[(first, second, distance, point)] of the pairs closer than clearance at q."""
@@ -137,12 +141,14 @@ class CollisionWorld:
     def check_path(self, Q, resolution, clearance=0.0, max_states=2000000):
         """The dense check of the joint-space polyline Q (S, n): each segment cut so that no point of the robot
         moves more than ``resolution`` (m) between two checked states; sample = row + fraction."""
-        return self._contacts(self._w.distances_path(self._rows(Q), float(resolution), float(clearance),
-                                                     int(max_states)))
+        Q = self._rows(Q)
+        with self.lock:
+            return self._contacts(self._w.distances_path(Q, float(resolution), float(clearance), int(max_states)))
 
     def in_collision(self, q):
         """True if some checked pair overlaps at q."""
-        return bool(self._w.in_collision([float(v) for v in q])[0])
+        with self.lock:
+            return bool(self._w.in_collision([float(v) for v in q])[0])
 
     def is_obstacle(self, name):
         return name in self._names and self._is_obstacle[self._names.index(name)]
