@@ -69,6 +69,19 @@ class CollisionWorld:
         self._names = list(self._w.object_names)
         self._is_obstacle = list(self._w.obstacle_flags)
 
+    @classmethod
+    def from_collision_yaml(cls, urdf_path, collision_yaml, padding=None, **kw):
+        """The world of a URDF with agsim_description's collision.yaml (allowed_collisions, padding; ``padding``
+        given here overrides the file's)."""
+        import yaml
+        with open(collision_yaml, encoding="utf-8") as f:
+            doc = yaml.safe_load(f) or {}
+        pairs = doc.get("allowed_collisions") or []
+        if not isinstance(pairs, list) or any(not isinstance(p, (list, tuple)) or len(p) < 2 for p in pairs):
+            raise ValueError(f"{collision_yaml}: allowed_collisions must be a list of [linkA, linkB, reason]")
+        pad = float(doc.get("padding", 0.0) or 0.0) if padding is None else float(padding)
+        return cls(urdf_path, [p[:2] for p in pairs], pad, **kw)
+
     @property
     def joint_names(self):
         return list(self._w.joint_names)

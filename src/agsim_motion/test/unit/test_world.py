@@ -153,6 +153,14 @@ def model():
     return load_model()
 
 
+def test_from_collision_yaml_is_the_description_world(model):
+    import os
+    from agsim_description.paths import config_dir
+    w = CollisionWorld.from_collision_yaml(model.urdf.source, os.path.join(config_dir(), "collision.yaml"))
+    assert w.pairs == world_for_model(model).pairs and len(w.pairs) > 0
+    assert ("xystagebase_link", "xystagexgantry") not in w.pairs     # an allowed pair
+
+
 def test_agrees_with_pybullet_closest_points(model):
     """Every checked pair of the arm-gantry at random in-limit configurations: the same signed distance as
     pybullet's getClosestPoints (implicit cylinders; its margins round corners and edges, which only adds
