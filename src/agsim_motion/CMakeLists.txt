@@ -19,10 +19,11 @@ find_path(BULLET_INCLUDE_DIR btBulletCollisionCommon.h PATH_SUFFIXES bullet REQU
 find_library(BULLET_COLLISION64_LIBRARY BulletCollision-float64 REQUIRED)
 find_library(BULLET_MATH64_LIBRARY LinearMath-float64 REQUIRED)
 
+# urdf and kdl_parser are the library's own (no header of theirs in include/): not exported, since a package
+# that finds them through agsim_motion then sees no Python headers in its own pybind11 targets
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES ${PROJECT_NAME}_world
-  CATKIN_DEPENDS kdl_parser urdf
   DEPENDS EIGEN3 orocos_kdl
 )
 
