@@ -3,7 +3,7 @@
 #ifndef AGSIM_PLANNING_SRC_COMMON_H
 #define AGSIM_PLANNING_SRC_COMMON_H
 
-#include "agsim_planning/collision_checker.h"
+#include "agsim_planning/motion.h"
 
 #include <Eigen/Core>
 

@@ -1,22 +1,20 @@
 """The population of plans of the one-verdict property test (issue 19), ROS-free; shared by the unit test
 (test_one_verdict.py) and the rostest (test_one_verdict_node). Each case: (name, start q0, times, X, V, A,
-obstacles as validator Obstacle objects). Kinds:
+obstacles as agsim_motion.obstacles.Obstacle, the one type). Kinds:
 - "aico": plan_reach's plans (the node's planner), from the thesis start and from random starts;
 - "spline": random smooth joint paths timed by agsim_aico.timing.retime_for_robot;
 - "raw": random waypoints with finite-difference velocities and no accelerations (some over the limits);
 - "perturbed": copies of the above made faster (time scaled by 0.5-0.9: accelerations over), shifted past a
   position limit, with a jump, started away from q0, or timed by the first landing's trapezoid ramp
   (A[0] != 0: PASS from its first point, FAIL from the robot's start);
-- "obstacle": straight joint-space paths with an axis-aligned box or cylinder on the path's mid end-effector
-  position (collision) or beside it.
-ROTATED: plans through rotated boxes and cylinders join when the validator sees rotated obstacles (helper A's
-collision world); extend ``obstacle_cases`` with ``rotated=True`` then (kept as a marked list below).
+- "obstacle": random joint-space paths with a box (a long thin one) or a cylinder on the path's mid end-effector
+  position (collision) or above it, axis-aligned or rotated (``ROTATED``): the collision world sees any pose.
 """
 import numpy as np
 
 from agsim_aico import timing
 
-#: TO EXTEND when the validator sees rotated obstacles (issue 19, the collision world): quaternions (x, y, z, w)
+#: the obstacles' orientations besides the identity: quaternions (x, y, z, w), 45 deg about z and about x
 ROTATED = [(0.0, 0.0, np.sin(np.pi / 8), np.cos(np.pi / 8)), (np.sin(np.pi / 8), 0.0, 0.0, np.cos(np.pi / 8))]
 
 
@@ -112,7 +110,8 @@ def _free(robot, rng):
 
 
 def obstacle_cases(robot, rng, count):
-    from agsim_sim.validate import Obstacle
+    from agsim_motion.obstacles import Obstacle
+    poses = [(0.0, 0.0, 0.0, 1.0)] + ROTATED
     out = []
     for i in range(count):
         q0 = _start(robot) if i % 2 == 0 else _free(robot, rng)
@@ -121,9 +120,11 @@ def obstacle_cases(robot, rng, count):
         mid = np.asarray(robot.fk(X[len(X) // 2]), float)
         offset = np.zeros(3) if i % 3 else np.array([0.0, 0.0, 0.6])   # on the path, or above the tool
         c = tuple(float(x) for x in mid + offset)
-        obs = (Obstacle("box", c, (0.1, 0.1, 0.1), f"box{i}") if i % 2 == 0
-               else Obstacle("cylinder", c, (0.05, 0.2), f"cyl{i}"))
-        out.append((f"obstacle{i}-{obs.kind}", q0, t, X, V, A, [obs], None))
+        quat = poses[i % len(poses)]
+        obs = (Obstacle("box", (0.4, 0.04, 0.1), c, quat, f"box{i}") if i % 2 == 0
+               else Obstacle("cylinder", (0.3, 0.05), c, quat, f"cyl{i}"))
+        rot = "-rotated" if obs.rotated else ""
+        out.append((f"obstacle{i}-{obs.kind}{rot}", q0, t, X, V, A, [obs], None))
     return out
 
 
@@ -138,8 +139,10 @@ def population(robot, seed=19, aico=20, splines=40, raw=40, perturbed=70, obstac
 
 
 def obstacle_spec(o):
-    """The CLI's --obstacle text of a validator Obstacle."""
-    return f"{o.kind}:" + ",".join(repr(float(x)) for x in tuple(o.center) + tuple(o.size)) + f"@{o.name}"
+    """The CLI's --obstacle text (agsim_motion.obstacles.SYNTAX) of an Obstacle."""
+    size = (o.dimensions[1], o.dimensions[0]) if o.kind == "cylinder" else tuple(o.dimensions)  # r, length
+    rot = ":quat=" + ",".join(repr(float(x)) for x in o.orientation) if o.rotated else ""
+    return f"{o.kind}:" + ",".join(repr(float(x)) for x in tuple(o.position) + tuple(size)) + rot + f"@{o.name}"
 
 
 def write_csv(path, joint_names, t, X, V, A):

@@ -6,7 +6,7 @@
 #ifndef AGSIM_PLANNING_DENSE_CHECK_H
 #define AGSIM_PLANNING_DENSE_CHECK_H
 
-#include "agsim_planning/collision_checker.h"
+#include "agsim_planning/motion.h"
 #include "agsim_planning/state_validity_checker.h"
 
 #include <string>

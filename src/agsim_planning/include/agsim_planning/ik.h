@@ -6,8 +6,7 @@
 #ifndef AGSIM_PLANNING_IK_H
 #define AGSIM_PLANNING_IK_H
 
-#include "agsim_planning/collision_checker.h"
-#include "agsim_planning/robot_model.h"
+#include "agsim_planning/motion.h"
 
 #include <Eigen/Core>
 #include <kdl/frames.hpp>

@@ -13,12 +13,11 @@
 #define AGSIM_PLANNING_PLANNER_H
 
 #include "agsim_planning/cartesian_path.h"
-#include "agsim_planning/collision_checker.h"
+#include "agsim_planning/motion.h"
 #include "agsim_planning/dense_check.h"
 #include "agsim_planning/ik.h"
 #include "agsim_planning/planner_allocator.h"
 #include "agsim_planning/planning_context.h"
-#include "agsim_planning/robot_model.h"
 #include "agsim_planning/time_parameterization.h"
 
 #include <Eigen/Core>

@@ -6,9 +6,8 @@
 #ifndef AGSIM_PLANNING_PLANNING_CONTEXT_H
 #define AGSIM_PLANNING_PLANNING_CONTEXT_H
 
-#include "agsim_planning/collision_checker.h"
+#include "agsim_planning/motion.h"
 #include "agsim_planning/motion_validator.h"
-#include "agsim_planning/robot_model.h"
 #include "agsim_planning/state_space.h"
 #include "agsim_planning/state_validity_checker.h"
 

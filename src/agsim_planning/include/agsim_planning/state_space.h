@@ -9,7 +9,7 @@
 #ifndef AGSIM_PLANNING_STATE_SPACE_H
 #define AGSIM_PLANNING_STATE_SPACE_H
 
-#include "agsim_planning/robot_model.h"
+#include "agsim_planning/motion.h"
 
 #include <ompl/base/ProjectionEvaluator.h>
 #include <ompl/base/StateSampler.h>

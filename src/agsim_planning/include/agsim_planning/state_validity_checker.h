@@ -4,8 +4,7 @@
 #ifndef AGSIM_PLANNING_STATE_VALIDITY_CHECKER_H
 #define AGSIM_PLANNING_STATE_VALIDITY_CHECKER_H
 
-#include "agsim_planning/collision_checker.h"
-#include "agsim_planning/robot_model.h"
+#include "agsim_planning/motion.h"
 
 #include <ompl/base/StateValidityChecker.h>
 
