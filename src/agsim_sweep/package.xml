@@ -18,4 +18,9 @@
   <exec_depend>python3-distributed</exec_depend>
   <exec_depend>python3-dask</exec_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>rostest</test_depend>
+  <test_depend>rospy</test_depend>
+  <test_depend>rospkg</test_depend>
+  <test_depend>geometry_msgs</test_depend>
+  <test_depend>agsim_msgs</test_depend>
 </package>

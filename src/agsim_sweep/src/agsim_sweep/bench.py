@@ -1,17 +1,22 @@
 """Sweep benchmark (``rosrun agsim_sweep bench``, ``make bench``), all figures from the same run.
 
-1. jobs per minute of one workload (workspace-map jobs: AICO plan + static validation + execution in the
-   ROS-free simulator loop as it is today): serially in this process without Dask (the baseline), on a
-   LocalCluster of 1 and of 2 single-threaded worker processes; speed-up 2 vs 1 (target >= 1.8x) and
-   Dask's overhead per job, (wall(1 worker) - wall(serial)) / jobs, against the serial job time
-   (target < 5 %). Workers are warmed up (imports, model) before the clock starts; BLAS has one thread
-   everywhere. Where each job's time goes (plan / validate / simulate) is printed too.
-2. ``--full``: a 500-goal workspace map over the tank (z from 1.15 m) and a 200-run Monte-Carlo check
-   end to end (spec check, cluster start, jobs, table, plots, page), with their wall times.
+1. A job's CPU inside a Dask worker against the same job serially (target <= +3 %): paired, job by job (serial,
+   then the same job in a worker of agsim's configuration, then in a worker of Dask's default configuration,
+   the order rotating), so that the machine's load drifts out. Serially: the job's own thread CPU; in a
+   worker: the whole worker process's CPU during the job (its event loop, heartbeats and monitor included);
+   minor page faults per job beside it (what MALLOC_TRIM_THRESHOLD_ costs: engine.worker_config).
+2. Throughput: the same jobs serially in this process and on a LocalCluster of 2 single-threaded workers
+   (target >= 1.85x on 2 cores), the 2-worker run through run_sweep as a user runs it (table written);
+   best of ``--rounds`` interleaved rounds.
+3. The workspace map of ``--map-goals`` (default 1000) goals on 2 workers with verdicts (the validator from the
+   actual start, static + dynamic; ``--static-only``: static): with ``--full`` run end to end, else projected
+   from (2)'s rate and said so; where a job's time goes (plan / validate / simulate).
+4. ``--full`` also: a 200-run Monte-Carlo end to end.
 The machine may be shared: the load average is printed beside the figures.
 """
 import argparse
 import os
+import resource
 import tempfile
 import time
 
@@ -27,83 +32,147 @@ def _load():
         return "load average unknown"
 
 
-def bench_spec(out, jobs, T):
+def bench_spec(out, jobs, dynamic=True, seed=11):
+    """Workspace-map jobs as the shipped map runs them (the node's defaults, the validator from the start)."""
     from agsim_sweep import spec as S
-    return S.check({"kind": "workspace_map", "name": "bench", "seed": 11,
+    return S.check({"kind": "workspace_map", "name": "bench", "seed": seed, "dynamic": dynamic,
                     "goals": {"box": {"lo": [0.8, -2.6, 1.15], "hi": [3.3, -1.5, 1.7], "count": jobs}},
-                    "aico": {"T": T, "h": 0.1}, "output": {"dir": out, "html": False, "plots": False}})
+                    "output": {"dir": out, "html": False, "plots": False}})
 
 
-def serial_rate(sp):
+def measured(job):
+    """Run ``job``; (row, this thread's CPU s, this process's CPU s, minor page faults) around it."""
     from agsim_sweep import jobs as J
-    J.run(sp.jobs[0])                                      # warm-up: imports, model
+    r0, t0, c0 = resource.getrusage(resource.RUSAGE_SELF).ru_minflt, time.thread_time(), time.process_time()
+    row = J.run(job)
+    t1, c1, r1 = time.thread_time(), time.process_time(), resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+    return row, t1 - t0, c1 - c0, r1 - r0
+
+
+def _cluster(n, tuned):
+    from distributed import Client, LocalCluster
+    from agsim_sweep import engine
+    if tuned:
+        cluster = engine.local_cluster(n)
+    else:   # Dask's defaults (MALLOC_TRIM_THRESHOLD_ 65536, profiler on, monitor 0.5 s), BLAS still 1 thread
+        import logging
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                               dashboard_address=None, silence_logs=logging.ERROR)
+    c = Client(cluster)
+    c.wait_for_workers(n, timeout=120)
+    return cluster, c
+
+
+def cpu_pairs(jobs):
+    """(serial, tuned worker, default worker) lists of (cpu s, minor faults) per job, paired and rotated."""
+    from agsim_sweep import jobs as J
+    J.run(jobs[0])                                                  # warm-up here: imports, model
+    clusters = {k: _cluster(1, k == "tuned") for k in ("tuned", "default")}
+    for _, c in clusters.values():
+        c.submit(measured, jobs[0], pure=False).result()          # warm-up in the workers
+    out = {"serial": [], "tuned": [], "default": []}
+    order = ["serial", "tuned", "default"]
+    try:
+        for i, job in enumerate(jobs):
+            for k in order[i % 3:] + order[:i % 3]:
+                if k == "serial":
+                    _, th, _, flt = measured(job)
+                    out[k].append((th, flt))
+                else:
+                    _, th, pc, flt = clusters[k][1].submit(measured, job, pure=False).result()
+                    out[k].append((pc, flt, th))
+    finally:
+        for cluster, c in clusters.values():
+            c.close()
+            cluster.close()
+    return out
+
+
+def serial_wall(sp):
+    from agsim_sweep import jobs as J
+    J.run(sp.jobs[0])
     t = time.perf_counter()
     rows = [J.run(j) for j in sp.jobs]
-    wall = time.perf_counter() - t
-    return wall, rows
+    return time.perf_counter() - t, rows
 
 
-def dask_rate(sp, n_workers):
-    from distributed import Client
+def dask_wall(sp, n_workers):
     from agsim_sweep import engine, jobs as J
-    cluster = engine.local_cluster(n_workers)
-    with Client(cluster) as c:
-        c.wait_for_workers(n_workers, timeout=120)
-        warm = [c.submit(J.run, sp.jobs[0], key=f"warm-{i}", workers=[w]) for i, w in
-                enumerate(c.scheduler_info()["workers"])]
-        c.gather(warm)
-        del warm
+    cluster, c = _cluster(n_workers, True)
+    try:
+        c.gather([c.submit(J.run, sp.jobs[0], key=f"warm-{i}", workers=[w])
+                  for i, w in enumerate(c.scheduler_info()["workers"])])
         t = time.perf_counter()
         res = engine.run_sweep(sp, client=c, fresh=True, progress=False, log=lambda s: None, render=False)
-        wall = time.perf_counter() - t
-    cluster.close()
-    return wall, res
+        return time.perf_counter() - t, res.rows
+    finally:
+        c.close()
+        cluster.close()
 
 
-def _cpu(rows):
-    return sum(float(r["cpu_s"]) for r in rows) / max(len(rows), 1)
+def _mean(xs):
+    return sum(xs) / max(len(xs), 1)
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="bench", description=__doc__.split("\n")[0])
-    ap.add_argument("--jobs", type=int, default=24, help="jobs per throughput measurement (default 24)")
-    ap.add_argument("--T", type=int, default=60, help="AICO steps of the benchmark jobs (default 60)")
-    ap.add_argument("--rounds", type=int, default=2, help="rounds of (serial, 1, 2 workers); best wall each")
-    ap.add_argument("--full", action="store_true", help="also the 500-goal map and the 200-run Monte-Carlo")
+    ap.add_argument("--jobs", type=int, default=16, help="jobs per throughput measurement (default 16)")
+    ap.add_argument("--cpu-jobs", type=int, default=9, help="paired jobs of the CPU comparison (default 9)")
+    ap.add_argument("--rounds", type=int, default=1, help="rounds of (serial, 2 workers); best wall each")
+    ap.add_argument("--map-goals", type=int, default=1000, help="goals of the workspace-map figure (default 1000)")
+    ap.add_argument("--static-only", action="store_true", help="the map's verdict without the dynamic check")
+    ap.add_argument("--full", action="store_true", help="run the map end to end and a 200-run Monte-Carlo")
     ap.add_argument("--out", default=None, help="where the --full sweeps write (default: a temporary folder)")
     a = ap.parse_args(argv)
     tmp = tempfile.mkdtemp(prefix="agsim-sweep-bench-")
-    print(f"sweep throughput: {a.jobs} workspace-map jobs (AICO T = {a.T}, h = 0.1 s; static validation; "
-          f"execution in today's ROS-free simulator loop), BLAS 1 thread, best of {a.rounds} interleaved rounds; "
-          f"{_load()}")
+    dyn = not a.static_only
+    print(f"sweep bench: workspace-map jobs as the shipped map runs them (/aico_node/plan_reach's answer with the "
+          f"node's defaults; the validator's verdict from the actual start, static{' + dynamic' if dyn else ''}); "
+          f"BLAS 1 thread; {_load()}")
+    # 1. CPU of one job: serial vs in a worker
+    cp = cpu_pairs(bench_spec(os.path.join(tmp, "cpu"), a.cpu_jobs, dyn, seed=12).jobs)
+    cs, ct, cd = (_mean([x[0] for x in cp[k]]) for k in ("serial", "tuned", "default"))
+    tt, td = (_mean([x[2] for x in cp[k]]) for k in ("tuned", "default"))
+    fs, ft, fd = (_mean([x[1] for x in cp[k]]) for k in ("serial", "tuned", "default"))
+    print(f"  a job's CPU ({a.cpu_jobs} jobs, paired): serially {cs:.3f} s ({fs:.0f} page faults); in an agsim Dask "
+          f"worker {ct:.3f} s = {100 * (ct - cs) / cs:+.1f} % ({ft:.0f} faults; target <= +3 %: "
+          f"{'met' if ct <= 1.03 * cs else 'NOT met'}); in a worker of Dask's default configuration {cd:.3f} s = "
+          f"{100 * (cd - cs) / cs:+.1f} % ({fd:.0f} faults, MALLOC_TRIM_THRESHOLD_ set); {_load()}")
+    print(f"    of which the job's own thread: agsim worker {tt:.3f} s ({100 * (tt - cs) / cs:+.1f} %), Dask default "
+          f"{td:.3f} s ({100 * (td - cs) / cs:+.1f} %); the worker's other threads {ct - tt:.3f} / {cd - td:.3f} s")
+    # 2. throughput
     best = {}
     for k in range(a.rounds):
-        ws, rows = serial_rate(bench_spec(os.path.join(tmp, "serial"), a.jobs, a.T))
-        w1, r1 = dask_rate(bench_spec(os.path.join(tmp, "w1"), a.jobs, a.T), 1)
-        w2, r2 = dask_rate(bench_spec(os.path.join(tmp, "w2"), a.jobs, a.T), 2)
-        print(f"  round {k + 1}: serial {ws:.1f} s, 1 worker {w1:.1f} s, 2 workers {w2:.1f} s; {_load()}")
-        for name, w, rs in (("serial", ws, rows), ("w1", w1, r1.rows), ("w2", w2, r2.rows)):
+        ws, rows = serial_wall(bench_spec(os.path.join(tmp, "serial"), a.jobs, dyn))
+        w2, rows2 = dask_wall(bench_spec(os.path.join(tmp, "w2"), a.jobs, dyn), 2)
+        print(f"  round {k + 1}: {a.jobs} jobs serially {ws:.1f} s, on 2 workers {w2:.1f} s; {_load()}")
+        for name, w, rs in (("serial", ws, rows), ("w2", w2, rows2)):
             if name not in best or w < best[name][0]:
                 best[name] = (w, rs)
-    (ws, rows), (w1, rows1), (w2, rows2) = best["serial"], best["w1"], best["w2"]
+    (ws, rows), (w2, rows2) = best["serial"], best["w2"]
     n = a.jobs
-    per = ws / n
-    part = {k: sum(float(r[k]) for r in rows) / n for k in ("plan_s", "validate_s", "sim_s")}
-    print(f"  serial (no Dask) : {60 * n / ws:7.1f} jobs/min  ({per:.3f} s wall, {_cpu(rows):.3f} s CPU per job: "
-          f"plan {part['plan_s']:.3f}, validate {part['validate_s']:.3f}, simulate {part['sim_s']:.3f} s)")
-    print(f"  Dask, 1 worker   : {60 * n / w1:7.1f} jobs/min  ({_cpu(rows1):.3f} s CPU per job in the worker)")
-    print(f"  Dask, 2 workers  : {60 * n / w2:7.1f} jobs/min  ({_cpu(rows2):.3f} s CPU per job in the workers)")
-    speed = w1 / w2
-    over = (w1 - ws) / n
-    print(f"  speed-up 2 vs 1 workers: {speed:.2f}x (target >= 1.8x: {'met' if speed >= 1.8 else 'NOT met'})")
-    print(f"  Dask overhead per job: {1000 * over:.1f} ms = {100 * over / per:.1f} % of a serial job "
-          f"(target < 5 %: {'met' if over / per < 0.05 else 'NOT met'})")
-    c_s, c_1 = _cpu(rows), _cpu(rows1)
-    print(f"  the same in CPU time (load-independent): a job costs {1000 * (c_1 - c_s):.1f} ms = "
-          f"{100 * (c_1 - c_s) / c_s:.1f} % more CPU in a Dask worker (its threads included) than serially; "
-          f"CPU share of the serial run {100 * c_s / per:.0f} % of a core")
-    print("  (wall figures: the machine is shared; when the load average exceeds the cores, wall ratios measure "
-          "the share of the CPU each run got, not Dask)")
+    part = {k: _mean([float(r[k] or 0) for r in rows]) for k in ("plan_s", "validate_s", "sim_s")}
+    print(f"  serial (no Dask) : {60 * n / ws:7.1f} jobs/min  ({ws / n:.3f} s a job: plan {part['plan_s']:.3f} "
+          f"(the node's answer, its judge included), validate {part['validate_s']:.3f}, "
+          f"simulate {part['sim_s']:.3f} s)")
+    print(f"  Dask, 2 workers  : {60 * n / w2:7.1f} jobs/min  ({w2 / n:.3f} s a job)")
+    speed = ws / w2
+    print(f"  2 local workers vs serial: {speed:.2f}x (target >= 1.85x: {'met' if speed >= 1.85 else 'NOT met'})")
+    # 3. the 1000-goal map
+    if a.full:
+        from agsim_sweep import engine
+        sp = bench_spec(os.path.join(a.out or tmp, f"map{a.map_goals}"), a.map_goals, dyn, seed=1)
+        t = time.perf_counter()
+        res = engine.run_sweep(sp, n_workers=2, fresh=True, progress=True, render=False)
+        w = time.perf_counter() - t
+        print(f"  {a.map_goals}-goal workspace map with verdicts, 2 local workers, end to end: {w:.0f} s "
+              f"(target <= 60 s: {'met' if w <= 60 else 'NOT met'}); "
+              f"{sum(r.get('passed') == 'True' for r in res.rows)} cells pass")
+    else:
+        w = a.map_goals * w2 / n + 5.0     # + a LocalCluster's start (about 5 s here)
+        print(f"  {a.map_goals}-goal workspace map with verdicts, 2 local workers: projected {w:.0f} s from this "
+              f"rate (+5 s cluster start; --full runs it) (target <= 60 s: {'met' if w <= 60 else 'NOT met'}); "
+              f"a job would have to cost <= {2 * 55 / a.map_goals:.3f} s of a core")
     if a.full:
         full(a.out or tmp)
     return 0
@@ -112,14 +181,6 @@ def main(argv=None):
 def full(out):
     from agsim_sweep import engine, plans, spec as S
     print(f"\nend to end, LocalCluster of {os.cpu_count()} workers; {_load()}")
-    t = time.perf_counter()
-    sp = S.check({"kind": "workspace_map", "name": "500-goal workspace map", "seed": 1,
-                  "goals": {"box": {"lo": [0.3, -2.8, 1.15], "hi": [3.7, -1.3, 1.9], "count": 500}},
-                  "aico": {"T": 60, "h": 0.1}, "output": {"dir": os.path.join(out, "map500")}})
-    res = engine.run_sweep(sp, fresh=True, progress=True)
-    w = time.perf_counter() - t
-    print(f"  500-goal workspace map : {w:7.1f} s wall ({res.ok} ran, {res.failed + res.killed} failed to run, "
-          f"{sum(1 for r in res.rows if r.get('passed') == 'True')} succeed); {res.outputs.get('html')}")
     t = time.perf_counter()
     plan = plans.aico_plan_file(os.path.join(out, "mc_plan.yaml"), T=60)
     sp = S.check({"kind": "monte_carlo", "name": "200-run Monte-Carlo", "seed": 7, "plan": plan, "runs": 200,

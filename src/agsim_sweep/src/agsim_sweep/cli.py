@@ -1,7 +1,8 @@
 """Command line: ``rosrun agsim_sweep sweep SPEC.yaml [--scheduler tcp://HOST:8786] [--workers N] ...``.
 
 Exit codes: 0 every job ran (whatever its verdict), 1 some jobs failed to run (error, KilledWorker) or
-the sweep stopped on its timeout, 2 bad spec or arguments (nothing started).
+the sweep stopped on its timeout, 2 bad spec or arguments (nothing started), 130 stopped by Ctrl-C (SIGINT:
+the finished jobs are kept, the same command resumes).
 """
 import argparse
 import sys
@@ -16,7 +17,8 @@ examples:
   rosrun agsim_sweep sweep $(rospack find agsim_sweep)/config/workspace_map.yaml
   rosrun agsim_sweep sweep spec.yaml --scheduler tcp://head:8786     # an existing Dask cluster
   rosrun agsim_sweep sweep spec.yaml --check                         # check the spec, run nothing
-exit code: 0 all jobs ran, 1 some failed to run, 2 bad spec or arguments
+exit code: 0 all jobs ran, 1 some failed to run, 2 bad spec or arguments, 130 Ctrl-C (finished jobs are kept;
+the same command again resumes)
 """
 
 
@@ -58,11 +60,21 @@ def main(argv=None):
     if a.check:
         print(f"{a.spec}: {sp.kind}, {len(sp.jobs)} jobs, output {sp.output_dir}")
         return 0
-    from agsim_sweep.engine import run_sweep
-    from agsim_sweep.store import StoreError
+    try:
+        from agsim_sweep.engine import INTERRUPTED, Interrupted, run_sweep
+        from agsim_sweep.store import StoreError
+    except KeyboardInterrupt:
+        print("sweep: interrupted (Ctrl-C) before it started; nothing ran", file=sys.stderr)
+        return 130
     try:
         res = run_sweep(sp, scheduler=a.scheduler, n_workers=a.workers, serial=a.serial, fresh=a.fresh,
                         retry_failed=a.retry_failed, progress=not a.quiet)
+    except Interrupted:
+        return INTERRUPTED          # run_sweep said how many jobs are kept and that a rerun resumes
+    except KeyboardInterrupt:       # Ctrl-C before the first job was submitted (e.g. while the cluster starts)
+        print("sweep: interrupted (Ctrl-C) while starting; the jobs already in the table are kept, the same "
+              "command resumes", file=sys.stderr)
+        return INTERRUPTED
     except StoreError as e:
         print(f"sweep: output.dir: {e}", file=sys.stderr)
         return 2

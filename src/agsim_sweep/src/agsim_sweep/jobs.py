@@ -20,8 +20,15 @@ COMMON = ["job_id", "index", "status", "passed", "message", "wall_s", "cpu_s", "
 _PLAN_COLS = ["planner", "goal_x", "goal_y", "goal_z", "T", "h", "H", "rho_path", "rho_final", "combo",
               "sweeps", "converged", "solve_s", "plan_error", "gantry_travel", "duration", "static",
               "executed", "exec_code", "reach_error", "track_error", "success", "plan_s", "validate_s", "sim_s"]
+#: a workspace map's cell: the node's answer (node_success, node_status, plan_error = its final_ee_error,
+#: attempts), the validator's verdict from the actual start (static, and verdict = static + dynamic when
+#: the spec's ``dynamic`` is on) and the executed errors
+_MAP_COLS = ["planner", "goal_x", "goal_y", "goal_z", "T", "h", "H", "rho_path", "rho_final", "per_step",
+             "node_success", "node_status", "attempts", "sweeps", "converged", "solve_s", "plan_error",
+             "gantry_travel", "duration", "static", "verdict", "reasons", "executed", "exec_code", "reach_error",
+             "track_error", "success", "plan_s", "validate_s", "sim_s"]
 COLUMNS = {
-    "workspace_map": COMMON + _PLAN_COLS,
+    "workspace_map": COMMON + _MAP_COLS,
     "parameter_sweep": COMMON + _PLAN_COLS,
     "monte_carlo": COMMON + ["gain_min", "gain_max", "payload_kg", "friction_max", "offset_max", "delay_s",
                              "exec_code", "final_error", "track_error", "schedule_error", "success"],
@@ -46,7 +53,7 @@ def _plan_file(path):
 def run(job):
     """Run one job; returns its row (exceptions propagate: the engine records them as failed rows)."""
     t0, c0 = time.perf_counter(), time.process_time()
-    fn = monte_carlo_job if job.kind == "monte_carlo" else plan_job
+    fn = {"monte_carlo": monte_carlo_job, "workspace_map": map_job}.get(job.kind, plan_job)
     row = fn(job.params)
     row.update(job_id=job.job_id, index=job.index, status="ok", wall_s=round(time.perf_counter() - t0, 4),
                cpu_s=round(time.process_time() - c0, 4),
@@ -60,13 +67,43 @@ def _H(model, H):
     return np.diag(np.asarray(H, float)) if isinstance(H, (list, tuple)) else float(H) * np.eye(model.n)
 
 
-def plan_aico(model, goal, start, opts):
-    """AICO reach plan (Sec. 5.1.3 a) retimed within the position/velocity/acceleration limits: (res, t, X, V, A).
+def node_problem(model, goal, start, o):
+    """The reach problem exactly as aico_node builds it for a request with the fields ``o`` (spec._reach_request;
+    unset = the node's defaults): arm.reach in physical units, arm.reach_problem with ``per_step``."""
+    from agsim_aico import arm
+    from agsim_sweep.spec import node_defaults
+    goal, q0 = np.asarray(goal, float), np.asarray(start, float)
+    H = None if o["H"] == node_defaults(o["per_step"])["H"] else _H(model, o["H"])   # the node: empty H_diag -> None
+    T, h = int(o["T"]), float(o["h"])
+    if o["per_step"]:
+        return arm.reach_problem(model, goal, T=T, h=h, H=H, q0=q0, rho_path=o["rho_path"], rho_final=o["rho_final"])
+    return arm.reach(model, goal, duration=T * h, h=h, H=H, q0=q0, path_weight=o["rho_path"],
+                     goal_weight=o["rho_final"])
 
-    ``opts["method"]``: ``plan_reach`` (agsim_aico.planner.plan_reach, aico_node's reach: restarts from IK
-    seeds when the cold solve misses; ``res.sweeps`` and ``res.solve_time`` then sum every attempt) or
-    ``single`` (default: one cold solve)."""
-    import dataclasses
+
+def plan_node(model, goal, start, o):
+    """aico_node's answer to that request: agsim_aico.planner.plan_reach on :func:`node_problem` with the
+    request's tolerance and time budget (the node's ~reach_tolerance and ~time_budget). A ReachPlan."""
+    from agsim_aico import planner
+    extra = {} if o.get("max_sweeps") is None else {"max_sweeps": int(o["max_sweeps"])}
+    return planner.plan_reach(model, np.asarray(goal, float), problem=node_problem(model, goal, start, o),
+                              tolerance=o["tolerance"], time_budget=o["time_budget"], **extra)
+
+
+def plan_single(model, goal, start, o):
+    """One cold AICO solve of :func:`node_problem` (no restarts, no judge), retimed: (res, t, X, V, A)."""
+    from agsim_aico.defaults import ARM_OPTIONS
+    from agsim_aico.solver import AICO
+    from agsim_aico.timing import retime_for_robot
+    res = AICO(node_problem(model, goal, start, o), **ARM_OPTIONS, max_sweeps=int(o.get("max_sweeps") or 50)).solve()
+    X = np.asarray(res.trajectory, float)
+    t, V, A = retime_for_robot(model, X, float(o["h"]))
+    return res, t, X, V, A
+
+
+def plan_aico(model, goal, start, opts):
+    """One cold AICO solve of the thesis' per-step reach (5.1.3 a), retimed within the limits (a parameter
+    sweep's job): (res, t, X, V, A)."""
     from agsim_aico import arm
     from agsim_aico.defaults import ARM_OPTIONS
     from agsim_aico.solver import AICO
@@ -75,16 +112,68 @@ def plan_aico(model, goal, start, opts):
     prob = arm.reach_problem(model, goal, T=int(opts["T"]), h=float(opts["h"]),
                              H=_H(model, opts["H"]), rho_path=float(opts["rho_path"]),
                              rho_final=float(opts["rho_final"]), q0=np.asarray(start, float))
-    solver = {**ARM_OPTIONS, "max_sweeps": int(opts.get("max_sweeps", 50))}
-    if opts.get("method", "single") == "plan_reach":
-        from agsim_aico.planner import plan_reach
-        plan = plan_reach(model, goal, problem=prob, validate=False, **solver)
-        res = dataclasses.replace(plan.result, sweeps=plan.sweeps, solve_time=plan.solve_time)
-        return res, plan.times, plan.positions, plan.velocities, plan.accelerations
-    res = AICO(prob, **solver).solve()
+    res = AICO(prob, **ARM_OPTIONS, max_sweeps=int(opts.get("max_sweeps", 50))).solve()
     X = np.asarray(res.trajectory, float)
     t, V, A = retime_for_robot(model, X, float(opts["h"]))
     return res, t, X, V, A
+
+
+def map_job(p):
+    """workspace_map: the node's answer to a reach from the spec's start, then the validator's verdict of that
+    plan from the same start (agsim_sim.validate: static, and with ``dynamic`` executed in the ROS-free
+    simulator: controller outcome, tracking, contacts). success = the node's plan reaches within the tolerance,
+    the verdict is PASS and, executed, the end effector ends within the tolerance."""
+    from agsim_sim.validate import Options, validate_arrays
+    from agsim_sim.validate.validator import CHECKS as STATIC   # the checks of the plan itself (not executed)
+    from agsim_sim.physics import quiet_stdout
+    model = robot()
+    goal, q0 = np.asarray(p["goal"], float), np.asarray(p["start"], float)
+    o = {**p["aico"], "tolerance": p["tolerance"]}
+    row = {"planner": p["planner"], "goal_x": goal[0], "goal_y": goal[1], "goal_z": goal[2], "T": o["T"],
+           "h": o["h"], "H": _show_H(o["H"]), "rho_path": o["rho_path"], "rho_final": o["rho_final"],
+           "per_step": o["per_step"]}
+    w = time.perf_counter()
+    if o["method"] == "single":
+        res, t, X, V, A = plan_single(model, goal, q0, o)
+        row.update(node_success="", node_status="", attempts=1, sweeps=res.sweeps, solve_s=round(res.solve_time, 4))
+    else:
+        plan = plan_node(model, goal, q0, o)
+        res, t, X, V, A = plan.result, plan.times, plan.positions, plan.velocities, plan.accelerations
+        row.update(node_success=bool(plan.success), node_status=plan.status, attempts=plan.attempts,
+                   sweeps=plan.sweeps, solve_s=round(plan.solve_time, 4))
+    row["plan_s"] = round(time.perf_counter() - w, 4)
+    row.update(converged=res.status == "converged", plan_error=float(np.linalg.norm(model.fk(X[-1]) - goal)),
+               gantry_travel=float(np.abs(np.diff(X[:, :2], axis=0)).sum()), duration=float(t[-1]))
+    reached = row["plan_error"] <= o["tolerance"]
+    w = time.perf_counter()
+    opts = Options(dynamic="always" if p["dynamic"] else False, start=q0, settle_time=p["settle_time"])
+    with quiet_stdout():
+        rep = validate_arrays(model.joint_names, t, X, V, A, model=model, options=opts)
+    static = "FAIL" if any(rep.checks.get(c, {}).get("status") == "fail" for c in STATIC) else "PASS"
+    row.update(static=static, verdict=rep.verdict, reasons="; ".join(rep.reasons)[:300], executed=bool(p["dynamic"]))
+    sim_s = float((rep.dynamic or {}).get("wall_seconds", 0.0))
+    row["validate_s"] = round(time.perf_counter() - w - sim_s, 4)
+    ok = reached and rep.verdict == "PASS"
+    msgs = [] if rep.verdict == "PASS" else [f"validator {rep.verdict}: {rep.reasons[0] if rep.reasons else ''}"]
+    if p["dynamic"]:
+        row["sim_s"] = round(sim_s, 4)
+        dyn = rep.dynamic or {}
+        row["exec_code"] = int(dyn.get("error_code", -1))
+        if rep.sim.get("ee") is not None and len(rep.sim["ee"]):
+            row.update(reach_error=float(np.linalg.norm(np.asarray(rep.sim["ee"])[-1] - goal)),
+                       track_error=float(dyn["tracking"]["ee_max"]))
+        else:
+            row.update(reach_error=float("nan"), track_error=float("nan"))
+        ok = ok and row["reach_error"] <= o["tolerance"]
+    if not reached:
+        msgs.append(f"plan ends {row['plan_error'] * 1000:.1f} mm from the goal")
+    row["success"] = bool(ok)
+    row["message"] = "; ".join(msgs)[:300]
+    return row
+
+
+def _show_H(H):
+    return H if not isinstance(H, list) else "diag(" + " ".join(f"{x:g}" for x in H) + ")"
 
 
 def execute(model, t, X, V=None, A=None, start=None, settle_time=1.0, simulator=None):
@@ -105,7 +194,7 @@ def _ee_errors(model, res, perm):
 
 
 def plan_job(p):
-    """workspace_map / parameter_sweep: plan, validate statically, execute; reach and tracking errors."""
+    """parameter_sweep: one cold solve, the validator's static verdict from the start, execution; errors."""
     from agsim_sim.validate import Options, validate_arrays
     model = robot()
     goal = np.asarray(p["goal"], float)
@@ -121,7 +210,8 @@ def plan_job(p):
     row.update(sweeps=res.sweeps, converged=res.status == "converged", solve_s=round(res.solve_time, 4),
                plan_error=float(np.linalg.norm(model.fk(X[-1]) - goal)),
                gantry_travel=float(np.abs(np.diff(X[:, :2], axis=0)).sum()), duration=float(t[-1]))
-    rep = validate_arrays(model.joint_names, t, X, V, A, model=model, options=Options(dynamic=False))
+    rep = validate_arrays(model.joint_names, t, X, V, A, model=model,
+                          options=Options(dynamic=False, start=np.asarray(p["start"], float)))
     row["static"] = rep.verdict
     row["validate_s"] = round(time.perf_counter() - w, 4)
     msgs = list(rep.reasons[:1])

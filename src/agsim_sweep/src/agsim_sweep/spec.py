@@ -184,32 +184,79 @@ def _start(v, path):
 
 
 METHODS = ("plan_reach", "single")
+#: aico_node's ~time_budget default (s): a reach the node would stop at this budget stops here too
+NODE_TIME_BUDGET = 10.0
+REQUEST_FIELDS = ("T", "h", "H", "rho_path", "rho_final", "per_step", "time_budget", "max_sweeps", "method")
 
 
-def _aico(d, path, grid=False):
-    """AICO options: T (steps), h (s), H (scalar: H = s I, or 9 diagonal entries), rho_path, rho_final
-    (the thesis' per-step form, 5.1.3), max_sweeps. With ``grid`` (parameter_sweep) each is a list of values
-    and every combination is one cold solve. Otherwise also ``method``: ``plan_reach`` (default; what
-    aico_node answers a reach with: agsim_aico.planner.plan_reach, IK-seed restarts when the cold solve
-    misses, rho_final default 1e5 = agsim_aico.arm.GOAL_WEIGHT) or ``single`` (one cold solve, rho_final
-    default 1e3 as the thesis)."""
-    _unknown(d, ("T", "h", "H", "rho_path", "rho_final", "max_sweeps") + (() if grid else ("method",)), path)
-    method = "single" if grid else d.get("method", "plan_reach")
+def node_defaults(per_step=False):
+    """What /aico_node/plan_reach plans with when a request leaves a field at 0 / empty (agsim_msgs/PlanReach):
+    T and h from agsim_aico.arm, weights in physical units (arm.reach: H = CONTROL_WEIGHT I in s, rho_path
+    PATH_WEIGHT, rho_final GOAL_WEIGHT) or, with ``per_step``, arm.reach_problem's per-step defaults (5.1.3);
+    the tolerance is agsim_aico.requests.REACH_TOLERANCE (the node's ~reach_tolerance)."""
+    import inspect
+    from agsim_aico import arm
+    if per_step:
+        sig = inspect.signature(arm.reach_problem).parameters
+        H, rho_path, rho_final = 1.0, sig["rho_path"].default, sig["rho_final"].default
+    else:
+        H, rho_path, rho_final = arm.CONTROL_WEIGHT, arm.PATH_WEIGHT, arm.GOAL_WEIGHT
+    return {"method": "plan_reach", "T": arm.T_DEFAULT, "h": arm.H_STEP_DEFAULT, "H": H, "rho_path": rho_path,
+            "rho_final": rho_final, "per_step": bool(per_step), "time_budget": NODE_TIME_BUDGET, "max_sweeps": None}
+
+
+def _reach_request(d, path="aico"):
+    """A workspace map's AICO fields: those of agsim_msgs/PlanReach with the node's defaults (node_defaults);
+    H a scalar (H = s I) or 9 diagonal entries, in s (per_step: per step). Returns (checked, study) where
+    ``study`` lists every field set away from the node's default ("a parameter study": the map then
+    measures those settings, not what the node answers)."""
+    _unknown(d, REQUEST_FIELDS, path)
+    per_step = d.get("per_step", False)
+    if not isinstance(per_step, bool):
+        raise SpecError(f"{path}.per_step", f"must be true or false, got {per_step!r}")
+    node = node_defaults(per_step)
+    method = d.get("method", "plan_reach")
     if method not in METHODS:
         raise SpecError(f"{path}.method", f"unknown method {method!r} (known: {', '.join(METHODS)})")
-    base = {"T": 100, "h": 0.1, "H": 1.0, "rho_path": 1e-3, "rho_final": 1e5 if method == "plan_reach" else 1e3,
-            "max_sweeps": 50}
-    out = {} if grid else {"method": method}
+    out = {"method": method, "per_step": per_step}
+    bounds = {"T": dict(lo=2, hi=5000, integer=True), "h": dict(lo=0.0, hi=1.0, lo_open=True),
+              "rho_path": dict(lo=0.0, hi=1e12), "rho_final": dict(lo=0.0, hi=1e12, lo_open=True),
+              "time_budget": dict(lo=0.0, hi=3600.0, lo_open=True), "max_sweeps": dict(lo=1, hi=10000, integer=True)}
+    for k in ("T", "h", "rho_path", "rho_final", "time_budget", "max_sweeps"):
+        v = d.get(k, node[k])
+        out[k] = None if v is None else _num({k: v}, k, path, **bounds[k])
+    H = d.get("H", node["H"])
+    if isinstance(H, (list, tuple)):
+        if len(H) != 9:
+            raise SpecError(f"{path}.H", f"must be a scalar or 9 diagonal entries, got {len(H)}")
+        out["H"] = [_num({"H": x}, "H", path, lo=0.0, hi=1e9, lo_open=True) for x in H]
+    else:
+        out["H"] = _num({"H": H}, "H", path, lo=0.0, hi=1e9, lo_open=True)
+    study = [f"{k} {_show(out[k])} (aico_node: {_show(node[k])})" for k in REQUEST_FIELDS
+             if k in d and out[k] != node[k]]
+    return out, study
+
+
+def _show(v):
+    return "diag(" + " ".join(f"{x:g}" for x in v) + ")" if isinstance(v, list) else (
+        str(v) if isinstance(v, (bool, str)) or v is None else f"{v:g}")
+
+
+def _aico(d, path):
+    """A parameter_sweep's AICO grid: T (steps), h (s), H (scalar: H = s I, or 9 diagonal entries), rho_path,
+    rho_final (the thesis' per-step form, 5.1.3), max_sweeps, each a list of values; every combination is
+    one cold solve (a parameter study by construction; a workspace map plans as the node does: _reach_request)."""
+    _unknown(d, ("T", "h", "H", "rho_path", "rho_final", "max_sweeps"), path)
+    base = {"T": 100, "h": 0.1, "H": 1.0, "rho_path": 1e-3, "rho_final": 1e3, "max_sweeps": 50}
+    out = {}
     for k, dv in base.items():
-        vals = d.get(k, [dv] if grid else dv)
-        if grid and not isinstance(vals, list):
-            vals = [vals]
-        if grid and not vals:
+        vals = d.get(k, [dv])
+        vals = vals if isinstance(vals, list) else [vals]
+        if not vals:
             raise SpecError(f"{path}.{k}", "must be a non-empty list")
-        items = vals if grid else [vals]
         checked = []
-        for i, v in enumerate(items):
-            w = f"{path}.{k}[{i}]" if grid else f"{path}.{k}"
+        for i, v in enumerate(vals):
+            w = f"{path}.{k}[{i}]"
             try:
                 if k == "T":
                     checked.append(_num({"v": v}, "v", "", lo=2, hi=2000, integer=True))
@@ -225,7 +272,7 @@ def _aico(d, path, grid=False):
                     checked.append(_num({"v": v}, "v", "", lo=0.0, hi=1e12, lo_open=True))
             except SpecError as e:
                 raise SpecError(w, e.reason) from None
-        out[k] = checked if grid else checked[0]
+        out[k] = checked
     return out
 
 
@@ -260,7 +307,7 @@ def check(data, source="<spec>", base_dir="."):
     d["timeout"] = _num(data, "timeout", "", default=600.0, lo=0.0, hi=86400.0, lo_open=True)
     extra_fields = {"plan": None}
     if kind == "workspace_map":
-        _unknown(data, COMMON + ("goals", "planners", "aico", "start", "tolerance", "settle_time"), "")
+        _unknown(data, COMMON + ("goals", "planners", "aico", "start", "tolerance", "dynamic", "settle_time"), "")
         d["goals"] = check_goals(data.get("goals") or {"grid": None}, "goals") if "goals" in data else None
         if d["goals"] is None:
             raise SpecError("goals", "is required")
@@ -275,16 +322,25 @@ def check(data, source="<spec>", base_dir="."):
                 raise SpecError(f"planners[{i}]", "rrt is not available in a sweep: agsim_planning's OMPL RRT is a "
                                 "roscpp node with no ROS-free library yet (workers run without a rosmaster)")
         d["planners"] = list(planners)
-        d["aico"] = _aico(data.get("aico") or {}, "aico")
+        d["aico"], study = _reach_request(data.get("aico") or {}, "aico")
         d["start"] = _start(data.get("start", "thesis_start"), "start")
-        d["tolerance"] = _num(data, "tolerance", "", default=0.005, lo=0.0, hi=1.0, lo_open=True)
-        d["settle_time"] = _num(data, "settle_time", "", default=1.0, lo=0.0, hi=60.0)
+        from agsim_aico.requests import REACH_TOLERANCE
+        d["tolerance"] = _num(data, "tolerance", "", default=REACH_TOLERANCE, lo=0.0, hi=1.0, lo_open=True)
+        if d["tolerance"] != REACH_TOLERANCE:
+            study.append(f"tolerance {d['tolerance']:g} (aico_node's ~reach_tolerance: {REACH_TOLERANCE:g})")
+        d["study"] = study
+        dyn = data.get("dynamic", True)
+        if not isinstance(dyn, bool):
+            raise SpecError("dynamic", f"must be true or false, got {dyn!r}")
+        d["dynamic"] = dyn
+        d["settle_time"] = (None if data.get("settle_time") is None
+                            else _num(data, "settle_time", "", lo=0.0, hi=60.0))
     elif kind == "parameter_sweep":
         _unknown(data, COMMON + ("goals", "grid", "start", "execute", "tolerance", "settle_time"), "")
         if "goals" not in data:
             raise SpecError("goals", "is required")
         d["goals"] = check_goals(data["goals"], "goals")
-        d["grid"] = _aico(data.get("grid") or {}, "grid", grid=True)
+        d["grid"] = _aico(data.get("grid") or {}, "grid")
         d["start"] = _start(data.get("start", "thesis_start"), "start")
         ex = data.get("execute", False)
         if not isinstance(ex, bool):
@@ -369,7 +425,7 @@ def expand(spec):
             for g in goals:
                 params.append({"planner": planner, "goal": [float(x) for x in g], "aico": d["aico"],
                                "start": d["start"], "tolerance": d["tolerance"], "settle_time": d["settle_time"],
-                               "execute": True})
+                               "dynamic": d["dynamic"]})
     elif spec.kind == "parameter_sweep":
         goals = goal_points(d["goals"], rng)
         grid = d["grid"]

@@ -12,13 +12,37 @@ def _same(a, b):
 
 
 def test_a_workspace_job_gives_the_same_row_twice(tmp_path):
-    sp = S.check({"kind": "workspace_map", "goals": {"points": [[2.73, -2.11, 1.55]]}, "aico": {"T": 40},
+    sp = S.check({"kind": "workspace_map", "goals": {"points": [[2.73, -2.11, 1.55]]},
                   "output": {"dir": str(tmp_path)}})
     a, b = J.run(sp.jobs[0]), J.run(sp.jobs[0])
     assert _same(a, b)
-    assert a["static"] == "PASS" and a["exec_code"] == 0
+    assert a["exec_code"] == 0 and a["executed"]
     # the executed end point is where the plan ends, within the controller's goal tolerance
     assert abs(a["reach_error"] - a["plan_error"]) < 0.005
+
+
+def test_a_map_cell_is_the_node_answer_and_the_validators_verdict_from_the_start(tmp_path):
+    """The cell against an independent path to the same answer: agsim_aico.planner.plan_reach called with its
+    own defaults (as a user of the library would; the map builds the node's request explicitly) and
+    agsim_sim.validate on that plan given the start; the spec without an aico block is no parameter study."""
+    from agsim_aico import planner
+    from agsim_sim.validate import validate_arrays
+    goals = [[2.73, -2.11, 1.55], [1.2, -2.5, 1.2]]
+    sp = S.check({"kind": "workspace_map", "goals": {"points": goals}, "dynamic": False,
+                  "output": {"dir": str(tmp_path)}})
+    assert sp.data["study"] == []
+    model = J.robot()
+    for job in sp.jobs:
+        cell = J.run(job)
+        q0 = np.asarray(job.params["start"])
+        plan = planner.plan_reach(model, job.params["goal"], q0=q0, time_budget=10.0)
+        assert (cell["node_success"], cell["node_status"]) == (plan.success, plan.status)
+        assert cell["plan_error"] == plan.final_ee_error and cell["attempts"] == plan.attempts
+        rep = validate_arrays(model.joint_names, plan.times, plan.positions, plan.velocities, plan.accelerations,
+                              dynamic=False, start=q0)
+        assert cell["static"] == cell["verdict"] == rep.verdict
+        assert cell["success"] == (plan.final_ee_error <= 0.005 and rep.verdict == "PASS")
+        assert cell["executed"] is False and cell.get("reach_error") is None
 
 
 def test_plan_reach_method_reaches_what_one_cold_solve_misses():
@@ -30,10 +54,12 @@ def test_plan_reach_method_reaches_what_one_cold_solve_misses():
     g = goals[5]
     errors = {}
     for method in ("plan_reach", "single"):
-        sp = S.check({"kind": "workspace_map", "goals": {"points": [g.tolist()]}, "aico": {"method": method}})
-        res, t, X, V, A = J.plan_aico(model, g, sp.jobs[0].params["start"], sp.jobs[0].params["aico"])
-        errors[method] = float(np.linalg.norm(model.fk(X[-1]) - g))
-        assert np.all(np.diff(t) > 0) and len(t) == len(X)
+        sp = S.check({"kind": "workspace_map", "goals": {"points": [g.tolist()]}, "aico": {"method": method},
+                      "dynamic": False})
+        row = J.run(sp.jobs[0])
+        errors[method] = row["plan_error"]
+        assert row["duration"] > 0
+        assert sp.data["study"] == ([] if method == "plan_reach" else ["method single (aico_node: plan_reach)"])
     assert errors["plan_reach"] < 0.005 < errors["single"], errors
 
 
