@@ -232,6 +232,7 @@ def _reach_request(d, path="aico"):
         out["H"] = [_num({"H": x}, "H", path, lo=0.0, hi=1e9, lo_open=True) for x in H]
     else:
         out["H"] = _num({"H": H}, "H", path, lo=0.0, hi=1e9, lo_open=True)
+    node["per_step"] = False                       # the node's default request is in physical units
     study = [f"{k} {_show(out[k])} (aico_node: {_show(node[k])})" for k in REQUEST_FIELDS
              if k in d and out[k] != node[k]]
     return out, study

@@ -204,3 +204,70 @@ def test_the_documented_cluster_commands(tmp_path):
                 p.wait(timeout=30)
             except subprocess.TimeoutExpired:
                 p.kill()
+
+
+def _rows_on_disk(out):
+    return len(part_ids(str(out))) if (out / "parts").is_dir() else 0
+
+
+def test_ctrl_c_keeps_the_finished_jobs_and_says_a_rerun_resumes(tmp_path):
+    """SIGINT to the sweep's whole process group (what Ctrl-C in a terminal sends: the LocalCluster's workers get
+    it too) once 2 rows are on disk: exit 130, the message names the kept jobs and the resume, no traceback from
+    the client or a worker; the same command again runs only the jobs not kept and completes the table."""
+    out = tmp_path / "ctrlc"
+    data = {"kind": "workspace_map", "name": "ctrlc", "seed": 4, "dynamic": False,
+            "goals": {"grid": {"x": [1.0, 3.0, 4], "y": [-2.4, -1.7, 2], "z": [1.3, 1.6, 2]}},
+            "output": {"dir": str(out), "html": False, "plots": False}}
+    spec = tmp_path / "spec.yaml"
+    spec.write_text(yaml.safe_dump(data))
+    cmd = [sys.executable, "-m", "agsim_sweep.cli", str(spec), "--workers", "2"]
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline and _rows_on_disk(out) < 2 and p.poll() is None:
+        time.sleep(0.1)
+    assert p.poll() is None, "the sweep ended before it was interrupted"
+    os.killpg(p.pid, signal.SIGINT)
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 130, err
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    kept = _rows_on_disk(out)
+    assert 2 <= kept < 16
+    assert f"{kept} jobs kept in {out}" in err, err
+    assert f"{16 - kept} jobs not run; run the same command again to resume" in err, err
+    r = subprocess.run(cmd + ["-q"], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    assert f"16 jobs, {kept} already in {out}, {16 - kept} to run" in r.stderr
+    ids = part_ids(str(out))
+    assert len(ids) == len(set(ids)) == 16                         # every job exactly once
+
+
+def test_the_dashboard_answers_http_on_loopback_while_the_sweep_runs(tmp_path):
+    """The sweep's own LocalCluster prints the dashboard's address; it answers HTTP there while jobs run, on
+    127.0.0.1 only (the same port on another of this machine's addresses refuses the connection)."""
+    import re
+    import socket
+    import urllib.request
+    sp = small_map(tmp_path / "dash", n=(2, 1, 2), dynamic=False)
+    lines, seen = [], {}
+
+    def on_row(row, _client):
+        if seen:
+            return
+        link = next(m.group(1) for m in (re.search(r"dashboard: (http://\S+)", s) for s in lines) if m)
+        with urllib.request.urlopen(link, timeout=30) as resp:
+            seen.update(link=link, status=resp.status, body=resp.read(2000).decode("utf-8", "replace"))
+        port = int(re.search(r":(\d+)/", link).group(1))
+        try:
+            other = socket.gethostbyname(socket.gethostname())
+        except OSError:
+            other = None
+        if other and not other.startswith("127."):
+            with socket.socket() as s:
+                s.settimeout(5)
+                seen["other"] = s.connect_ex((other, port))
+
+    res = engine.run_sweep(sp, n_workers=2, progress=False, log=lines.append, render=False, on_row=on_row)
+    assert res.ok == 4
+    assert seen.get("link", "").startswith("http://127.0.0.1:"), lines
+    assert seen["status"] == 200 and "Dask" in seen["body"]
+    assert seen.get("other", 1) != 0                                # not served on a non-loopback address

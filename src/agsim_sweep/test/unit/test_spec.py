@@ -125,3 +125,43 @@ def test_example_specs_check(tmp_path, plan_file):
     (tmp_path / "mc.yaml").write_text(yaml.safe_dump(mc))
     r = _cli(str(tmp_path / "mc.yaml"), "--check", "--out", str(tmp_path / "mc"))
     assert r.returncode == 0 and "200 jobs" in r.stdout, r.stderr
+
+
+def test_a_map_plans_with_the_nodes_defaults_unless_it_names_a_parameter_study(tmp_path):
+    """No aico block: the node's request defaults (agsim_msgs/PlanReach left empty: arm.reach's physical weights,
+    T 100, h 0.1, ~time_budget 10 s, ~reach_tolerance 5 mm) and no study; the old shipped spec's thesis weights
+    are a parameter study, named field by field beside the node's value."""
+    from agsim_aico import arm
+    sp = S.check({**MAP, "output": {"dir": str(tmp_path / "a")}})
+    assert sp.data["study"] == []
+    a = sp.data["aico"]
+    node = (100, 0.1, arm.CONTROL_WEIGHT, arm.PATH_WEIGHT, arm.GOAL_WEIGHT)
+    assert (a["T"], a["h"], a["H"], a["rho_path"], a["rho_final"]) == node
+    assert (a["per_step"], a["time_budget"], sp.data["tolerance"]) == (False, 10.0, 0.005)
+    thesis = S.check({**MAP, "aico": {"T": 60, "h": 0.1, "H": 1.0, "rho_path": 1e-3, "rho_final": 1e3},
+                      "output": {"dir": str(tmp_path / "b")}})
+    assert thesis.data["study"] == ["T 60 (aico_node: 100)", "H 1 (aico_node: 10)",
+                                    "rho_path 0.001 (aico_node: 0.01)", "rho_final 1000 (aico_node: 100000)"]
+    # per_step: the node's per-step defaults (arm.reach_problem's), so rho_final 1e3 is no departure there
+    ps = S.check({**MAP, "aico": {"per_step": True, "rho_final": 1e3}, "output": {"dir": str(tmp_path / "c")}})
+    assert ps.data["study"] == ["per_step True (aico_node: False)"]
+    assert S.check({**MAP, "tolerance": 0.01, "output": {"dir": str(tmp_path / "d")}}).data["study"] == [
+        "tolerance 0.01 (aico_node's ~reach_tolerance: 0.005)"]
+
+
+def test_the_shipped_map_is_the_nodes_and_a_study_says_so(tmp_path):
+    """config/workspace_map.yaml names no study; the CLI's first lines say which question a map answers."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    shipped = os.path.join(here, "..", "..", "config", "workspace_map.yaml")
+    assert S.load(shipped).data["study"] == []
+    from agsim_sweep import engine
+    for aico, words in (({}, "each cell is what /aico_node/plan_reach answers"),
+                        ({"rho_final": 1e3}, "a parameter study, not aico_node's answer: rho_final 1000")):
+        sp = S.check({"kind": "workspace_map", "goals": {"points": [[2.73, -2.11, 1.55]]}, "aico": aico,
+                      "output": {"dir": str(tmp_path / str(len(aico))), "html": False, "plots": False}})
+        lines = []
+        with pytest.raises(engine.Interrupted) as e:        # Ctrl-C after the first row: kept, resumable
+            engine.run_sweep(sp, serial=True, progress=False, log=lines.append, render=False,
+                             on_row=lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
+        assert "1 job kept" in e.value.result.stopped and "resume" in e.value.result.stopped
+        assert any(words in s for s in lines), lines
