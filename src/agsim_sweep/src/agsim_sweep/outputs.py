@@ -256,12 +256,19 @@ def write_html(spec, rows, out_dir, plots):
     imgs = "".join(f'<figure><img src="{html.escape(os.path.basename(p))}" '
                    f'alt="{html.escape(os.path.basename(p))}"></figure>' for p in plots)
     e = html.escape
+    study = spec.data.get("study")
+    question = "" if study is None else (
+        "<p><b>A parameter study</b>, not what aico_node answers: " + e("; ".join(study)) + ".</p>" if study else
+        "<p>Each cell is what <code>/aico_node/plan_reach</code> answers (the node's defaults), judged by the "
+        "validator from the actual start" + (" and executed in the ROS-free simulator" if spec.data.get("dynamic")
+                                              else "") + ".</p>")
     page = f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>{e(spec.name)}: agsim sweep</title>
 <style>body{{font-family:sans-serif;margin:1.5em;max-width:1400px}}img{{max-width:100%}}
 table{{border-collapse:collapse;font-size:12px}}td,th{{border:1px solid #bbb;padding:2px 6px}}
 pre{{background:#f4f4f4;padding:.6em;font-size:12px}}</style></head><body>
 <h1>{e(spec.name)} <small>({e(spec.kind)})</small></h1>
+{question}
 <p>{n} jobs in <a href="table.csv">table.csv</a>: {ok} ran, {n - ok} failed to run (error or KilledWorker);
 {passed} passed = {100 * passed / max(n, 1):.1f} % (95 % Wilson interval {100 * lo:.1f}-{100 * hi:.1f} %).</p>
 {imgs}
