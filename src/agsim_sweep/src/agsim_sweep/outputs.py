@@ -257,11 +257,14 @@ def write_html(spec, rows, out_dir, plots):
                    f'alt="{html.escape(os.path.basename(p))}"></figure>' for p in plots)
     e = html.escape
     study = spec.data.get("study")
-    question = "" if study is None else (
-        "<p><b>A parameter study</b>, not what aico_node answers: " + e("; ".join(study)) + ".</p>" if study else
-        "<p>Each cell is what <code>/aico_node/plan_reach</code> answers (the node's defaults), judged by the "
-        "validator from the actual start" + (" and executed in the ROS-free simulator" if spec.data.get("dynamic")
-                                              else "") + ".</p>")
+    executed = " and executed in the ROS-free simulator" if spec.data.get("dynamic") else ""
+    if study is None:
+        question = ""
+    elif study:
+        question = "<p><b>A parameter study</b>, not what aico_node answers: " + e("; ".join(study)) + ".</p>"
+    else:
+        question = ("<p>Each cell is what <code>/aico_node/plan_reach</code> answers (the node's defaults), judged "
+                    f"by the validator from the actual start{executed}.</p>")
     page = f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>{e(spec.name)}: agsim sweep</title>
 <style>body{{font-family:sans-serif;margin:1.5em;max-width:1400px}}img{{max-width:100%}}
