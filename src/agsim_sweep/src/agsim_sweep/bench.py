@@ -157,7 +157,15 @@ def main(argv=None):
           f"simulate {part['sim_s']:.3f} s)")
     print(f"  Dask, 2 workers  : {60 * n / w2:7.1f} jobs/min  ({w2 / n:.3f} s a job)")
     speed = ws / w2
-    print(f"  2 local workers vs serial: {speed:.2f}x (target >= 1.85x: {'met' if speed >= 1.85 else 'NOT met'})")
+    share_s = sum(float(r["cpu_s"]) for r in rows) / ws
+    share_2 = sum(float(r["cpu_s"]) for r in rows2) / w2
+    print(f"  2 local workers vs serial: {speed:.2f}x (target >= 1.85x: {'met' if speed >= 1.85 else 'NOT met'}); "
+          f"the cores the jobs got: serial {share_s:.2f}, 2 workers {share_2:.2f} (of 2; the rest went to other "
+          f"processes on this machine), jobs' CPU {_mean([float(r['cpu_s']) for r in rows]):.3f} s serially, "
+          f"{_mean([float(r['cpu_s']) for r in rows2]):.3f} s in the workers")
+    eff = _mean([float(r["cpu_s"]) for r in rows]) / _mean([float(r["cpu_s"]) for r in rows2])
+    print(f"    with the cores equalised (jobs per CPU-second, 2 workers vs serial): {eff:.2f}, i.e. {2 * eff:.2f}x on "
+          "2 free cores (the wall figure above is the one that counts on a machine of one's own)")
     # 3. the 1000-goal map
     if a.full:
         from agsim_sweep import engine
