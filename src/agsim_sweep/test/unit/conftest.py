@@ -11,6 +11,11 @@ def client():
     """distributed.Client on a LocalCluster of 2 worker processes, 1 thread each."""
     from distributed import Client
     from agsim_sweep.engine import local_cluster
+    # as in the sweep CLI: the packages' catkin relays have run (they put each package's src folder first on
+    # the sys.path the spawned workers inherit) before the cluster starts
+    import agsim_aico.solver  # noqa: F401
+    import agsim_motion.world  # noqa: F401
+    import agsim_sim.sim  # noqa: F401
     cluster = local_cluster(2)
     c = Client(cluster)
     c.wait_for_workers(2, timeout=120)
