@@ -127,7 +127,7 @@ def toppra_retime(robot, X, h):
 
 def _jerk_peak(t, X, V, A):
     from agsim_aico.timing import spline_coefficient_array
-    from agsim_sim.trajectory import segment_extrema
+    from agsim_motion.trajectory import segment_extrema
     C, dt = spline_coefficient_array(t, X, V, A)
     lo, hi = segment_extrema(C, dt, 3)
     return float(np.max(np.maximum(-lo, hi)))

@@ -37,7 +37,7 @@ from agsim_description import load_model, urdf_path  # noqa: E402
 from agsim_sim.execute import execute_trajectory, min_jerk, position_ik  # noqa: E402
 from agsim_sim.hardware_adapter import GravityCompensation  # noqa: E402
 from agsim_sim.sim import Simulator, compiled_available, compiled_gravity  # noqa: E402
-from agsim_sim.trajectory import JointTrajectory  # noqa: E402
+from agsim_motion.trajectory import JointTrajectory  # noqa: E402
 
 # the node's script beside this folder (src/agsim_sim/bench -> src/agsim_sim/scripts)
 SIM_NODE = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scripts", "sim_node"))

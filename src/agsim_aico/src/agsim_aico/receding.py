@@ -210,7 +210,7 @@ class Run:
 
 
 def _send(sim, times, positions, velocities, stamp, accelerations=None):
-    from agsim_sim.trajectory import JointTrajectory
+    from agsim_motion.trajectory import JointTrajectory
     traj = JointTrajectory.from_arrays(sim.joint_names, np.asarray(times) - stamp, positions, velocities,
                                        accelerations, stamp=stamp)
     sim.controller.command(traj, sim.t, sim.q)

@@ -11,8 +11,8 @@ a ramp that starts at full path acceleration, the trapezoid of the first landing
 controller's quintic from rest overshoot the acceleration limit: issue 19). The ramp's peak rate alpha
 keeps every joint within its acceleration limit; the plan gets longer by the ramp time 1.5 / (h alpha).
 
-What the controller executes is the quintic spline through (t, X, V, A) (agsim_sim.trajectory, the
-JTC's QuinticSplineSegment). ``retime`` checks that spline exactly (agsim_sim.trajectory.segment_extrema:
+What the controller executes is the quintic spline through (t, X, V, A) (agsim_motion.trajectory, the
+JTC's QuinticSplineSegment). ``retime`` checks that spline exactly (agsim_motion.trajectory.segment_extrema:
 the real roots of its derivatives), not only at the waypoints:
 - position: on a segment where a joint's spline leaves [lower, upper] (default: the waypoints' own range,
   so within any limits the waypoints keep), that joint's velocity and acceleration are set to 0 at both
@@ -26,7 +26,7 @@ parameterisation): agsim_aico's bench_timing (``make bench``).
 """
 import numpy as np
 
-from agsim_sim.trajectory import segment_extrema, spline_coefficients
+from agsim_motion.trajectory import segment_extrema, spline_coefficients
 
 
 def _ds(X):

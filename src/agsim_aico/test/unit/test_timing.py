@@ -45,7 +45,7 @@ def test_standing_still():
 
 
 def test_segment_extrema_exact_against_dense_sampling():
-    from agsim_sim.trajectory import segment_extrema, spline_coefficients
+    from agsim_motion.trajectory import segment_extrema, spline_coefficients
     rng = np.random.default_rng(3)
     K, n = 40, 3
     dur = rng.uniform(0.05, 2.0, K)

@@ -23,10 +23,10 @@ from typing import Callable, List, Optional
 
 import numpy as np
 
-from agsim_sim import trajectory as tj
+from agsim_motion import trajectory as tj
 from agsim_sim.hardware_adapter import EffortAdapter
 from agsim_sim.tolerances import JointToleranceSpec, SegmentTolerances
-from agsim_sim.trajectory import TrajectoryError
+from agsim_motion.trajectory import TrajectoryError
 
 __all__ = ["Goal", "JointToleranceSpec", "JointTrajectoryController", "TrajectoryError"]
 

@@ -8,10 +8,10 @@ from typing import List, Tuple
 
 import numpy as np
 
-from agsim_sim import trajectory as tj
+from agsim_motion import trajectory as tj
 from agsim_sim.controller import Goal
 from agsim_sim.sim import Simulator, StepRecord
-from agsim_sim.trajectory import JointTrajectory, TrajectoryError
+from agsim_motion.trajectory import JointTrajectory, TrajectoryError
 
 
 @dataclass

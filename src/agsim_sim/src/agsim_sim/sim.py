@@ -26,7 +26,7 @@ from agsim_description import load_model
 from agsim_sim.controller import JointTrajectoryController
 from agsim_sim.hardware_adapter import EffortAdapter, GravityCompensation
 from agsim_sim.physics import Physics
-from agsim_sim.trajectory import SUCCESSFUL, Limits
+from agsim_motion.trajectory import SUCCESSFUL, Limits
 
 
 def _import_loop():

@@ -54,12 +54,12 @@ from control_msgs.srv import QueryTrajectoryState, QueryTrajectoryStateResponse
 from trajectory_msgs.msg import JointTrajectory as JointTrajectoryMsg
 
 from agsim_description import config_dir, load_model, urdf_path
-from agsim_sim import trajectory as tj
+from agsim_motion import trajectory as tj
 from agsim_sim.controller import Goal, JointToleranceSpec
 from agsim_msgs.msg import Contact, Contacts, SimStatus
 from agsim_msgs.srv import ResetJoints, ResetJointsResponse, StepSimulation, StepSimulationResponse
 from agsim_sim.sim import Simulator
-from agsim_sim.trajectory import TrajectoryError
+from agsim_motion.trajectory import TrajectoryError
 from agsim_motion import msg as motion_msg
 
 

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agsim_sim.trajectory import INVALID_GOAL, INVALID_JOINTS, TrajectoryError
+from agsim_motion.trajectory import INVALID_GOAL, INVALID_JOINTS, TrajectoryError
 
 DEFAULT_STOPPED_VELOCITY_TOLERANCE = 0.01
 

@@ -26,7 +26,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import sim_test_util as u  # noqa: E402
 
 from agsim_msgs.srv import StepSimulation  # noqa: E402
-from agsim_sim import trajectory as tj  # noqa: E402
+from agsim_motion import trajectory as tj  # noqa: E402
 
 NS = "/arm_gantry_controller"
 X, E = 0, 4                                  # x gantry and joint_e move in the test trajectories

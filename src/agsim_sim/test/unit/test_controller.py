@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
-from agsim_sim import trajectory as tj
+from agsim_motion import trajectory as tj
 from agsim_sim.controller import Goal, JointToleranceSpec, JointTrajectoryController
-from agsim_sim.trajectory import JointTrajectory, TrajectoryPoint
+from agsim_motion.trajectory import JointTrajectory, TrajectoryPoint
 
 NAMES = ["a", "b"]
 CFG = {"gains": {"a": {"p": 400.0, "d": 40.0}, "b": {"p": 400.0, "d": 40.0}},

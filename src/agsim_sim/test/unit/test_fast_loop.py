@@ -4,7 +4,7 @@ import pytest
 
 from agsim_description import load_model
 from agsim_sim import sim as simmod
-from agsim_sim import trajectory as tj
+from agsim_motion import trajectory as tj
 from agsim_sim.execute import execute_trajectory, min_jerk, position_ik
 from agsim_sim.hardware_adapter import GravityCompensation
 from agsim_sim.tolerances import JointToleranceSpec

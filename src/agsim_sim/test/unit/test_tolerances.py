@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from agsim_sim import trajectory as tj
+from agsim_motion import trajectory as tj
 from agsim_sim.tolerances import JointToleranceSpec, SegmentTolerances, violated
 
 # the peer's test/tolerances.yaml

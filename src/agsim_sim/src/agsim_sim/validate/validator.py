@@ -14,7 +14,7 @@ from typing import Optional, Sequence
 import numpy as np
 
 from agsim_motion.world import world_for_model
-from agsim_sim.trajectory import Limits
+from agsim_motion.trajectory import Limits
 from agsim_sim.validate import sampling
 from agsim_sim.validate.plan import Plan, PlanError, load_plan, plan_from_msg
 from agsim_sim.validate.report import INVALID, Report, Violation
