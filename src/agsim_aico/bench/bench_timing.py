@@ -254,6 +254,32 @@ def end_to_end(robot, count=40, out=print):
     return m
 
 
+def end_to_end_obstacle(robot, count=8, out=print):
+    """Section 4: plan_reach's wall time with one sphere obstacle (r 0.1 m, 0.25 m above the midpoint of the straight
+    end-effector line to each goal) and the node's 10 s time budget, beside the same goals without it (same run)."""
+    from agsim_aico import population as pop
+    from agsim_aico.planner import plan_reach
+    from agsim_motion.obstacles import Obstacle
+    goals, _ = pop.goals(robot, 2026, count, box=pop.BOX_DEEP, z_below=(pop.TANK_RIM_Z, 0.25))
+    q0 = np.asarray(robot.config.named_states["thesis_start"], float)
+    e0 = np.asarray(robot.fk(q0), float)
+    free, with_obs, ok = [], [], 0
+    for g in goals:
+        mid = 0.5 * (e0 + np.asarray(g, float)) + np.array([0.0, 0.0, 0.25])
+        obs = [Obstacle("sphere", (0.1,), tuple(float(x) for x in mid), name="sphere")]
+        w = time.perf_counter()
+        plan_reach(robot, g, q0=q0, time_budget=10.0)
+        free.append(time.perf_counter() - w)
+        w = time.perf_counter()
+        r = plan_reach(robot, g, q0=q0, obstacles=obs, time_budget=10.0)
+        with_obs.append(time.perf_counter() - w)
+        ok += bool(r.success)
+    out(f"plan_reach with one sphere obstacle (r 0.1 m, 0.25 m above the straight EE line), {count} goals, 10 s "
+        f"budget: median {1e3 * statistics.median(with_obs):.0f} ms, p95 {1e3 * _pct(with_obs, 95):.0f} ms (target "
+        f"median <= 100 ms: {'met' if statistics.median(with_obs) <= 0.1 else 'NOT met'}); success {ok}/{count}; the "
+        f"same goals without it: median {1e3 * statistics.median(free):.0f} ms")
+
+
 def main(robot=None, goals=100, out=print):
     if robot is None:
         from agsim_description import load_model
@@ -262,6 +288,7 @@ def main(robot=None, goals=100, out=print):
     plans = population_verdicts(robot, goals, out)
     compare_timings(robot, plans, out)
     end_to_end(robot, 40, out)
+    end_to_end_obstacle(robot, 8, out)
     return 0
 
 

@@ -10,6 +10,12 @@
 Notation follows the thesis (Ch. III): forward messages (s, S), backward (v, V), task (r, R),
 belief (b, B); models give A_t, a_t, B_t, Q_t, H_t (3.1.13-3.1.15).
 """
+from pkgutil import extend_path
+
+# the compiled modules live in the devel (or install) space's portion of this package: found from the bare sources
+# too (a process that inherited catkin's relays' sys.path, such as a spawned Dask worker, imports them first)
+__path__ = extend_path(__path__, __name__)
+
 from agsim_aico import compiled, numpy_loop  # noqa: F401  (the backends register with agsim_aico.loop, in this order)
 from agsim_aico.arm_model import ArmKinematicModel
 from agsim_aico.control import FeedbackLaw, feedback_law, rollout

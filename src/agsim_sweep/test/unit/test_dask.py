@@ -280,20 +280,8 @@ def _compiled_modules():
 
 
 def test_workers_import_the_compiled_modules(client):
-    """Every worker imports the compiled cores (not the bare sources that catkin's relays put first on the
-    sys.path a spawned worker inherits: agsim_sweep.worker.devel_first)."""
+    """Every worker imports the compiled cores, though catkin's relays put each package's bare sources first on the
+    sys.path a spawned worker inherits (the packages' __init__ extends __path__ to the devel space's portion)."""
     for worker, files in client.run(_compiled_modules).items():
         for mod, path in files.items():
             assert path.endswith(".so") and "devel" in path, (worker, mod, path)
-
-
-def test_devel_first_moves_package_sources_behind(tmp_path):
-    from agsim_sweep.worker import devel_first
-    pkg = tmp_path / "pkg"
-    (pkg / "src").mkdir(parents=True)
-    (pkg / "package.xml").write_text("<package/>")
-    plain = tmp_path / "lib" / "src"
-    plain.mkdir(parents=True)
-    path = [str(pkg / "src"), "/devel/lib/python3/dist-packages", str(plain)]
-    assert devel_first(path) == [str(pkg / "src")]
-    assert path == ["/devel/lib/python3/dist-packages", str(plain), str(pkg / "src")]
