@@ -151,7 +151,7 @@ def main(argv=None):
                 best[name] = (w, rs)
     (ws, rows), (w2, rows2) = best["serial"], best["w2"]
     n = a.jobs
-    part = {k: _mean([float(r[k] or 0) for r in rows]) for k in ("plan_s", "validate_s", "sim_s")}
+    part = {k: _mean([float(r.get(k) or 0) for r in rows]) for k in ("plan_s", "validate_s", "sim_s")}
     print(f"  serial (no Dask) : {60 * n / ws:7.1f} jobs/min  ({ws / n:.3f} s a job: plan {part['plan_s']:.3f} "
           f"(the node's answer, its judge included), validate {part['validate_s']:.3f}, "
           f"simulate {part['sim_s']:.3f} s)")
